@@ -1,0 +1,123 @@
+//! Matrix BSDFs: the LBNL WindowElement XML, analysis, rebinning.
+//!
+//! Layout and conventions: `shared/docs/conventions.md` §4–5. A [`Matrix`] holds
+//! f(o, i) in sr⁻¹: column i = patch of the incident light's *propagation* direction,
+//! row o = patch of the outgoing direction, both in the BSDF frame.
+
+use crate::basis::Basis;
+use std::sync::Arc;
+
+/// f(o, i) for every outgoing patch o (rows) and incident patch i (columns).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Matrix {
+    pub cols: Arc<Basis>,
+    pub rows: Arc<Basis>,
+    /// Row-major: `data[o * ninc + i]`.
+    pub data: Vec<f64>,
+}
+
+impl Matrix {
+    pub fn zeros(cols: Arc<Basis>, rows: Arc<Basis>) -> Matrix {
+        let n = cols.len() * rows.len();
+        Matrix { cols, rows, data: vec![0.0; n] }
+    }
+    /// Number of incident patches (columns).
+    pub fn ninc(&self) -> usize {
+        self.cols.len()
+    }
+    /// Number of outgoing patches (rows).
+    pub fn nout(&self) -> usize {
+        self.rows.len()
+    }
+    pub fn get(&self, o: usize, i: usize) -> f64 {
+        self.data[o * self.ninc() + i]
+    }
+    pub fn set(&mut self, o: usize, i: usize, v: f64) {
+        let n = self.ninc();
+        self.data[o * n + i] = v;
+    }
+    /// Hemispherical transmittance (or reflectance) of column i: Σ_o f(o, i) Ω_proj(o).
+    pub fn hemispherical(&self, i: usize) -> f64 {
+        let w = self.rows.proj_solid_angles();
+        (0..self.nout()).map(|o| self.get(o, i) * w[o]).sum()
+    }
+}
+
+/// Which light the component describes (as in the XML's WavelengthDataDirection).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Direction {
+    TransmissionFront,
+    TransmissionBack,
+    ReflectionFront,
+    ReflectionBack,
+}
+
+impl Direction {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Direction::TransmissionFront => "Transmission Front",
+            Direction::TransmissionBack => "Transmission Back",
+            Direction::ReflectionFront => "Reflection Front",
+            Direction::ReflectionBack => "Reflection Back",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Direction> {
+        [Direction::TransmissionFront, Direction::TransmissionBack, Direction::ReflectionFront, Direction::ReflectionBack]
+            .into_iter()
+            .find(|d| d.as_str() == s.trim())
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Wavelength {
+    Visible,
+    CieX,
+    CieZ,
+}
+
+impl Wavelength {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Wavelength::Visible => "Visible",
+            Wavelength::CieX => "CIE-X",
+            Wavelength::CieZ => "CIE-Z",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Wavelength> {
+        [Wavelength::Visible, Wavelength::CieX, Wavelength::CieZ].into_iter().find(|w| w.as_str() == s.trim())
+    }
+}
+
+/// One WavelengthDataBlock.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Component {
+    pub direction: Direction,
+    pub wavelength: Wavelength,
+    pub matrix: Matrix,
+}
+
+/// The `Material` element's fields.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Material {
+    pub name: String,
+    pub manufacturer: String,
+    pub device_type: String,
+    /// Metres (the XML carries units; the reader converts).
+    pub thickness: Option<f64>,
+    pub width: Option<f64>,
+    pub height: Option<f64>,
+}
+
+/// A whole BSDF file.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct BsdfFile {
+    pub material: Material,
+    pub components: Vec<Component>,
+}
+
+impl BsdfFile {
+    /// The component for a direction and wavelength, if present.
+    pub fn component(&self, d: Direction, w: Wavelength) -> Option<&Component> {
+        self.components.iter().find(|c| c.direction == d && c.wavelength == w)
+    }
+}

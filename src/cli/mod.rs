@@ -1,0 +1,57 @@
+//! The `cfsrad` command line: one module per subcommand, each with its `Args` and `run`.
+
+pub mod check;
+pub mod convert;
+pub mod demo;
+pub mod engine;
+pub mod synth;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser, Debug)]
+#[command(name = "cfsrad", version, about = "Complex fenestration systems in Radiance from measured BTDF data")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// The paper's LESO office end to end: synthetic Lumitop data -> XML -> mkillum -> renderings.
+    Demo(demo::Args),
+    /// Find, install or check the upstream Radiance engine.
+    Engine(engine::Args),
+    /// Report on a BSDF XML file (like upstream checkBSDF).
+    Check(check::Args),
+    /// Convert IEA 21 BTDF files to a Radiance BSDF XML file (same as `btdf2radiance`).
+    Convert(convert::Args),
+    /// Write a synthetic IEA 21 data set from an analytic BTDF.
+    Synth(synth::Args),
+}
+
+/// Runs `cfsrad`; returns the process exit code.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    let r = match cli.command {
+        Command::Demo(a) => demo::run(a),
+        Command::Engine(a) => engine::run(a),
+        Command::Check(a) => check::run(a),
+        Command::Convert(a) => convert::run(a),
+        Command::Synth(a) => synth::run(a),
+    };
+    report(r)
+}
+
+/// Prints an error chain the way Radiance programs do (`cfsrad: ...`) and maps it to an exit code.
+pub fn report(r: anyhow::Result<i32>) -> i32 {
+    match r {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("cfsrad: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            1
+        }
+    }
+}

@@ -1,0 +1,13 @@
+//! cfsrad: complex fenestration systems in Radiance from measured BTDF data.
+//!
+//! Upstream Radiance is driven as released programs ([`engine`]); everything else —
+//! angle bases, BSDF matrices, the IEA 21 converter, the BSDF mode of mkillum — is here.
+
+pub mod basis;
+pub mod bsdf;
+pub mod cli;
+pub mod engine;
+pub mod fsutil;
+pub mod mkillum;
+pub mod picture;
+pub mod radiance;

@@ -1,0 +1,1 @@
+//! Typed wrappers around upstream programs.
