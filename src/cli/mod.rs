@@ -1,5 +1,6 @@
 //! The `cfsrad` command line: one module per subcommand, each with its `Args` and `run`.
 
+pub mod bench;
 pub mod check;
 pub mod convert;
 pub mod demo;
@@ -21,6 +22,8 @@ pub enum Command {
     Demo(demo::Args),
     /// Find, install or check the upstream Radiance engine.
     Engine(engine::Args),
+    /// Measurements against a baseline from the same run.
+    Bench(bench::Args),
     /// Report on a BSDF XML file (like upstream checkBSDF).
     Check(check::Args),
     /// Convert IEA 21 BTDF files to a Radiance BSDF XML file (same as `btdf2radiance`).
@@ -35,6 +38,7 @@ pub fn main() -> i32 {
     let r = match cli.command {
         Command::Demo(a) => demo::run(a),
         Command::Engine(a) => engine::run(a),
+        Command::Bench(a) => bench::run(a),
         Command::Check(a) => check::run(a),
         Command::Convert(a) => convert::run(a),
         Command::Synth(a) => synth::run(a),

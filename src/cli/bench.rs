@@ -1,0 +1,102 @@
+//! `cfsrad bench ...`: measurements that report ratios against a baseline from the same run.
+
+use crate::engine::Engine;
+use crate::radiance::oconv::Oconv;
+use crate::radiance::rtrace::{Ray, Rtrace};
+use crate::radiance::RenderOptions;
+use std::process::Stdio;
+use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    pub what: What,
+}
+
+#[derive(clap::Subcommand, Debug)]
+pub enum What {
+    /// Rays per second through the persistent rtrace wrapper against piping the same rays
+    /// through upstream rtrace directly.
+    Rtrace {
+        /// Rays per measurement.
+        #[arg(long, default_value_t = 200_000)]
+        rays: usize,
+        /// Rays per batch sent to the persistent process.
+        #[arg(long, default_value_t = 10_000)]
+        batch: usize,
+        /// Repetitions (the best of each is reported).
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
+}
+
+pub fn run(args: Args) -> anyhow::Result<i32> {
+    match args.what {
+        What::Rtrace { rays, batch, repeat } => bench_rtrace(rays, batch.max(1), repeat.max(1)),
+    }
+}
+
+fn bench_rtrace(nrays: usize, batch: usize, repeat: usize) -> anyhow::Result<i32> {
+    let engine = Engine::ensure()?;
+    let dir = tempfile::tempdir()?;
+    let oct = dir.path().join("bench.oct");
+    // A room-sized box under a sky: cheap rays, so the I/O path weighs as much as it can.
+    let scene = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n\
+        void plastic grey 0 0 5 .5 .5 .5 0 0\n\
+        !genbox grey room 4 6 3 -i\n";
+    Oconv::new().text(scene).cwd(dir.path()).build(engine, &oct)?;
+    let rays: Vec<Ray> = (0..nrays)
+        .map(|k| {
+            let a = k as f64 * 0.618_034;
+            Ray::new([2.0, 3.0, 1.5], [a.cos(), a.sin(), ((k % 13) as f64 - 6.0) / 6.0])
+        })
+        .collect();
+    let mut bin = Vec::with_capacity(nrays * 24);
+    for r in &rays {
+        for v in r.org.iter().chain(&r.dir) {
+            bin.extend_from_slice(&(*v as f32).to_ne_bytes());
+        }
+    }
+    let rt = Rtrace::new(&oct).options(RenderOptions { ab: Some(0), ..Default::default() });
+
+    let mut best_direct = f64::INFINITY;
+    let mut best_wrapper = f64::INFINITY;
+    for _ in 0..repeat {
+        let t = Instant::now();
+        let mut child = engine
+            .command("rtrace")
+            .args(rt.args())
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()?;
+        let mut stdin = child.stdin.take().expect("piped");
+        let feed = std::thread::scope(|s| {
+            let bin = &bin;
+            // Moved in, so that stdin closes when written and rtrace sees the end.
+            let w = s.spawn(move || std::io::Write::write_all(&mut stdin, bin));
+            let mut out = Vec::with_capacity(nrays * 12);
+            let r = std::io::Read::read_to_end(child.stdout.as_mut().expect("piped"), &mut out);
+            (w.join(), r, out)
+        });
+        let status = child.wait()?;
+        anyhow::ensure!(status.success() && feed.2.len() == nrays * 12, "direct rtrace failed");
+        best_direct = best_direct.min(t.elapsed().as_secs_f64());
+
+        let t = Instant::now();
+        let mut p = rt.spawn(engine)?;
+        let mut n = 0;
+        for chunk in rays.chunks(batch) {
+            n += p.trace(chunk)?.len();
+        }
+        p.finish()?;
+        anyhow::ensure!(n == nrays);
+        best_wrapper = best_wrapper.min(t.elapsed().as_secs_f64());
+    }
+    let (rd, rw) = (nrays as f64 / best_direct, nrays as f64 / best_wrapper);
+    println!("rays: {nrays}, batch: {batch}, best of {repeat}");
+    println!("upstream rtrace, rays piped in:   {:>10.0} rays/s ({best_direct:.3} s)", rd);
+    println!("persistent wrapper, batched:   {:>10.0} rays/s ({best_wrapper:.3} s)", rw);
+    println!("ratio wrapper/direct: {:.3}", rw / rd);
+    Ok(0)
+}
