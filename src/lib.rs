@@ -10,6 +10,7 @@ pub mod engine;
 pub mod demo;
 pub mod fsutil;
 pub mod iea21;
+pub mod interrupt;
 pub mod mkillum;
 pub mod picture;
 pub mod radiance;

@@ -34,6 +34,7 @@ pub enum Command {
 
 /// Runs `cfsrad`; returns the process exit code.
 pub fn main() -> i32 {
+    crate::interrupt::install();
     let cli = Cli::parse();
     let r = match cli.command {
         Command::Demo(a) => demo::run(a),
@@ -50,6 +51,10 @@ pub fn main() -> i32 {
 pub fn report(r: anyhow::Result<i32>) -> i32 {
     match r {
         Ok(code) => code,
+        Err(_) if crate::interrupt::interrupted() => {
+            eprintln!("cfsrad: interrupted");
+            130
+        }
         Err(e) => {
             eprintln!("cfsrad: {e}");
             for cause in e.chain().skip(1) {

@@ -108,6 +108,7 @@ impl<'a> Run<'a> {
         let mut c = self.command();
         c.stdin(if stdin.is_some() { Stdio::piped() } else { Stdio::null() }).stdout(Stdio::piped()).stderr(Stdio::piped());
         let mut child = c.spawn().map_err(|source| Error::Spawn { program: self.program.clone(), source })?;
+        let _guard = crate::interrupt::ChildGuard::new(child.id());
         let writer = stdin.map(|data| {
             let mut pipe = child.stdin.take().expect("piped stdin");
             let data = data.to_vec();

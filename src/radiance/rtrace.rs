@@ -109,6 +109,7 @@ impl Rtrace {
             cmd.current_dir(d);
         }
         let mut child = cmd.spawn().map_err(|source| Error::Spawn { program: "rtrace".into(), source })?;
+        let guard = crate::interrupt::ChildGuard::new(child.id());
         let stdin = child.stdin.take();
         let stdout = child.stdout.take().expect("piped stdout");
         let mut err = child.stderr.take().expect("piped stderr");
@@ -117,7 +118,7 @@ impl Rtrace {
             let _ = err.read_to_string(&mut s);
             s
         });
-        Ok(RtraceProcess { child, stdin, stdout, stderr: Some(stderr), args: show_args(&args), per_ray, rays_traced: 0 })
+        Ok(RtraceProcess { child, stdin, stdout, stderr: Some(stderr), args: show_args(&args), per_ray, rays_traced: 0, _guard: guard })
     }
 
     /// One-shot: starts rtrace, traces `rays`, waits for it to exit.
@@ -138,6 +139,7 @@ pub struct RtraceProcess {
     args: String,
     per_ray: usize,
     rays_traced: u64,
+    _guard: crate::interrupt::ChildGuard,
 }
 
 impl RtraceProcess {
