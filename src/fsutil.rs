@@ -24,6 +24,12 @@ where
         w.flush()?;
     }
     tmp.as_file().sync_data().ok();
+    // tempfile creates files 0600; an output file should be readable like any other.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644));
+    }
     tmp.persist(path).map_err(|e| io::Error::new(e.error.kind(), format!("cannot write {}: {}", path.display(), e.error)))?;
     Ok(())
 }
