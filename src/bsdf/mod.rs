@@ -3,9 +3,37 @@
 //! Layout and conventions: `shared/docs/conventions.md` §4–5. A [`Matrix`] holds
 //! f(o, i) in sr⁻¹: column i = patch of the incident light's *propagation* direction,
 //! row o = patch of the outgoing direction, both in the BSDF frame.
+//!
+//! - [`read_file`] / [`read_str`]: the XML reader (matrix files only; tensor trees are
+//!   reported as unsupported).
+//! - [`write_file`]: the writer; every non-Klems basis is defined inline unless
+//!   [`WriteOptions::legacy`].
+//! - [`analysis`]: hemispherical transmittance, energy conservation, negatives, reciprocity.
+//! - [`rebin()`]: exact, flux-conserving change of bases.
+
+pub mod analysis;
+pub mod rebin;
+mod xml;
+
+pub use rebin::rebin;
+pub use xml::{WriteOptions, read_file, read_str, write_file, write_to};
 
 use crate::basis::Basis;
+use std::path::PathBuf;
 use std::sync::Arc;
+
+/// Errors of the BSDF reader and writer. Parse errors carry the file, line and column.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("{}: {source}", path.display())]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{file}:{line}:{col}: {what}")]
+    Parse { file: String, line: usize, col: usize, what: String },
+    #[error("{file}: {what}")]
+    Unsupported { file: String, what: String },
+    #[error("{file}: {what}")]
+    Invalid { file: String, what: String },
+}
 
 /// f(o, i) for every outgoing patch o (rows) and incident patch i (columns).
 #[derive(Debug, Clone, PartialEq)]

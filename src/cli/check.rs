@@ -1,12 +1,121 @@
-//! `cfsrad check` (not yet implemented).
+//! `cfsrad check FILE.xml [--json]`: what a BSDF file holds and whether it conserves energy,
+//! in the spirit of upstream `checkBSDF`.
+//!
+//! Exit status: 0 for a good file, 1 when the file cannot be read, 2 when a component
+//! transmits or reflects more than it receives (τ > 1 + tolerance for some incidence).
+
+use crate::bsdf::{self, analysis};
+use anyhow::Context;
+use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Arguments (not yet used).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    /// The BSDF XML file.
+    pub file: PathBuf,
+    /// One JSON object on standard output instead of the text report.
+    #[arg(long)]
+    pub json: bool,
+    /// Replace negative values by 0 before computing (what Radiance does when it loads).
+    #[arg(long)]
+    pub clamp_negative: bool,
+    /// Energy-conservation tolerance: τ > 1 + TOL is flagged.
+    #[arg(long, default_value_t = 1e-3, value_name = "TOL")]
+    pub tolerance: f64,
 }
 
-pub fn run(_args: Args) -> anyhow::Result<i32> {
-    anyhow::bail!("`cfsrad check` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<i32> {
+    let file = bsdf::read_file(&args.file).with_context(|| format!("cannot load BSDF {}", args.file.display()))?;
+    let opts = analysis::Options { tolerance: args.tolerance, clamp_negative: args.clamp_negative };
+    let reports: Vec<analysis::Report> = file.components.iter().map(|c| analysis::analyse(c, &opts)).collect();
+    let bad = reports.iter().any(|r| !r.energy_violations.is_empty());
+    if args.json {
+        let comps: Vec<serde_json::Value> = reports
+            .iter()
+            .map(|r| {
+                serde_json::json!({
+                    "direction": r.direction.as_str(),
+                    "wavelength": r.wavelength.as_str(),
+                    "column_basis": r.column_basis,
+                    "row_basis": r.row_basis,
+                    "ninc": r.ninc,
+                    "nout": r.nout,
+                    "hemispherical": r.hemispherical,
+                    "max_hemispherical": r.max_hemispherical,
+                    "max_at": r.max_at,
+                    "min_hemispherical": r.min_hemispherical,
+                    "lambertian": r.lambertian,
+                    "negative_values": r.negative_values,
+                    "most_negative": r.most_negative,
+                    "energy_violations": r.energy_violations.iter().map(|(i, t)| serde_json::json!({"column": i, "hemispherical": t})).collect::<Vec<_>>(),
+                    "reciprocity": r.reciprocity.map(|x| serde_json::json!({"min_pct": x.min_pct, "avg_pct": x.avg_pct, "max_pct": x.max_pct, "pairs": x.pairs})),
+                })
+            })
+            .collect();
+        let m = &file.material;
+        let out = serde_json::json!({
+            "file": args.file.display().to_string(),
+            "material": {"name": m.name, "manufacturer": m.manufacturer, "device_type": m.device_type,
+                         "thickness_m": m.thickness, "width_m": m.width, "height_m": m.height},
+            "components": comps,
+        });
+        println!("{out}");
+    } else {
+        print_text(&args, &file, &reports);
+    }
+    if bad {
+        eprintln!(
+            "cfsrad: {}: energy is not conserved (hemispherical value > 1 + {} for some incidence)",
+            args.file.display(),
+            args.tolerance
+        );
+        return Ok(2);
+    }
+    Ok(0)
+}
+
+fn print_text(args: &Args, file: &bsdf::BsdfFile, reports: &[analysis::Report]) {
+    let m = &file.material;
+    let dim = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x} m"));
+    println!("File: {}", args.file.display());
+    println!("Name: '{}'  Manufacturer: '{}'  DeviceType: '{}'", m.name, m.manufacturer, m.device_type);
+    println!("Width x Height x Thickness: {} x {} x {}", dim(m.width), dim(m.height), dim(m.thickness));
+    for (c, r) in file.components.iter().zip(reports) {
+        let what = match r.direction {
+            bsdf::Direction::TransmissionFront | bsdf::Direction::TransmissionBack => "transmittance",
+            _ => "reflectance",
+        };
+        let (t, p) = c.matrix.cols.centre_angles(r.max_at);
+        println!();
+        println!("{} ({})", r.direction.as_str(), r.wavelength.as_str());
+        println!("  columns (incidence): {} ({} patches)", r.column_basis, r.ninc);
+        println!("  rows (outgoing):     {} ({} patches)", r.row_basis, r.nout);
+        println!(
+            "  hemispherical {what}: max {:.4} (column {}, centre theta {t:.1} phi {p:.1}), min {:.4}",
+            r.max_hemispherical, r.max_at, r.min_hemispherical
+        );
+        println!("  Lambertian part (pi x smallest value, as checkBSDF): {:.4}", r.lambertian);
+        if r.negative_values > 0 {
+            println!(
+                "  negative values: {} (most negative {}){}",
+                r.negative_values,
+                r.most_negative,
+                if args.clamp_negative { ", clamped to 0" } else { "; Radiance replaces them by 0" }
+            );
+        } else {
+            println!("  negative values: 0");
+        }
+        if let Some(x) = r.reciprocity {
+            println!(
+                "  symmetry f(o,i) vs f(i,o) (min avg max %): {:.3} {:.3} {:.3} over {} pairs",
+                x.min_pct, x.avg_pct, x.max_pct, x.pairs
+            );
+        }
+        for (i, tv) in r.energy_violations.iter().take(10) {
+            let (t, p) = c.matrix.cols.centre_angles(*i);
+            println!("  ENERGY: column {i} (theta {t:.1} phi {p:.1}) has {what} {tv:.4} > 1");
+        }
+        if r.energy_violations.len() > 10 {
+            println!("  ENERGY: ... {} columns in all", r.energy_violations.len());
+        }
+    }
 }

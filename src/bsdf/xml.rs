@@ -1,0 +1,877 @@
+//! The LBNL WindowElement XML (matrix BSDFs), as current Radiance reads it.
+//!
+//! Precision: Radiance stores matrix values as C `float`. The reader rounds every value to
+//! the nearest f32 (so what we analyse is what Radiance renders), and the writer prints the
+//! shortest decimal that reads back as the same f32. Hence read → write → read is exact and
+//! write → read → write gives the same bytes; a matrix computed in f64 and written loses
+//! what Radiance would lose anyway (relative 6e-8).
+
+use super::{BsdfFile, Component, Direction, Error, Material, Matrix, Wavelength};
+use crate::basis::{Basis, KLEMS_FULL, KLEMS_HALF, KLEMS_QUARTER, Registry};
+use quick_xml::events::Event;
+use std::collections::HashMap;
+use std::io::{self, Write};
+use std::path::Path;
+use std::sync::Arc;
+
+/// Options of the writer.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct WriteOptions {
+    /// Leave out the AngleBasis definitions of non-Klems bases (the paper's Table 1 form).
+    /// Such files load only where the EPFL bases are built in: stock Radiance rejects them.
+    pub legacy: bool,
+}
+
+/// Reads a matrix BSDF file; bases defined in the file are checked against the standard
+/// registry (Klems + the EPFL patch set).
+pub fn read_file(path: &Path) -> Result<BsdfFile, Error> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let name = path.display().to_string();
+    let text = match std::str::from_utf8(&bytes) {
+        Ok(t) => t,
+        Err(e) => {
+            let (line, col) = line_col(&bytes, e.valid_up_to());
+            return Err(Error::Parse { file: name, line, col, what: "not valid UTF-8 text".into() });
+        }
+    };
+    let mut registry = Registry::global().clone();
+    read_str(text, &name, &mut registry)
+}
+
+/// Reads a matrix BSDF from text. Bases the file defines are added to `registry`; a name
+/// the registry knows with a different definition is an error showing both.
+pub fn read_str(text: &str, source_name: &str, registry: &mut Registry) -> Result<BsdfFile, Error> {
+    Parser::new(text, source_name, registry).run()
+}
+
+/// Writes `file` to `path` atomically (nothing is left behind on failure).
+pub fn write_file(path: &Path, file: &BsdfFile, opts: &WriteOptions) -> Result<(), Error> {
+    let name = path.display().to_string();
+    check_writable(file, &name)?;
+    crate::fsutil::write_atomic(path, |w| emit(w, file, opts)).map_err(|source| Error::Io { path: path.to_path_buf(), source })
+}
+
+/// Writes `file` as XML to any writer (validated first, so an invalid file writes nothing).
+pub fn write_to(w: &mut dyn Write, file: &BsdfFile, opts: &WriteOptions) -> Result<(), Error> {
+    check_writable(file, "<output>")?;
+    emit(w, file, opts).map_err(|source| Error::Io { path: "<output>".into(), source })
+}
+
+// ---------------------------------------------------------------------------------------
+// Reader
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Tag {
+    Material,
+    Name,
+    Manufacturer,
+    DeviceType,
+    Thickness,
+    Width,
+    Height,
+    DataDefinition,
+    IncidentDataStructure,
+    AngleBasis,
+    AngleBasisName,
+    AngleBasisBlock,
+    Theta,
+    NPhis,
+    LowerTheta,
+    UpperTheta,
+    WavelengthData,
+    Wavelength,
+    WavelengthDataBlock,
+    WavelengthDataDirection,
+    ColumnAngleBasis,
+    RowAngleBasis,
+    ScatteringData,
+    Other,
+}
+
+fn tag_of(name: &str) -> Tag {
+    match name {
+        "Material" => Tag::Material,
+        "Name" => Tag::Name,
+        "Manufacturer" => Tag::Manufacturer,
+        "DeviceType" => Tag::DeviceType,
+        "Thickness" => Tag::Thickness,
+        "Width" => Tag::Width,
+        "Height" => Tag::Height,
+        "DataDefinition" => Tag::DataDefinition,
+        "IncidentDataStructure" => Tag::IncidentDataStructure,
+        "AngleBasis" => Tag::AngleBasis,
+        "AngleBasisName" => Tag::AngleBasisName,
+        "AngleBasisBlock" => Tag::AngleBasisBlock,
+        "Theta" => Tag::Theta,
+        "nPhis" => Tag::NPhis,
+        "LowerTheta" => Tag::LowerTheta,
+        "UpperTheta" => Tag::UpperTheta,
+        "WavelengthData" => Tag::WavelengthData,
+        "Wavelength" => Tag::Wavelength,
+        "WavelengthDataBlock" => Tag::WavelengthDataBlock,
+        "WavelengthDataDirection" => Tag::WavelengthDataDirection,
+        "ColumnAngleBasis" => Tag::ColumnAngleBasis,
+        "RowAngleBasis" => Tag::RowAngleBasis,
+        "ScatteringData" => Tag::ScatteringData,
+        _ => Tag::Other,
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Layout {
+    Columns,
+    Rows,
+}
+
+#[derive(Default)]
+struct BasisBlock {
+    nphis: Option<(usize, usize)>,
+    lower: Option<(f64, usize)>,
+    upper: Option<(f64, usize)>,
+    at: usize,
+}
+
+#[derive(Default)]
+struct PendingBasis {
+    name: Option<String>,
+    blocks: Vec<BasisBlock>,
+    at: usize,
+}
+
+struct PendingBlock {
+    direction: Option<Direction>,
+    cols: Option<(String, usize)>,
+    rows: Option<(String, usize)>,
+    values: Vec<f64>,
+    data_at: Option<usize>,
+    /// Offset of the value that made the count exceed what the bases allow.
+    first_extra: Option<usize>,
+    expected: Option<usize>,
+    at: usize,
+}
+
+struct Parser<'a, 'r> {
+    text: &'a str,
+    file: &'a str,
+    registry: &'r mut Registry,
+    stack: Vec<(Tag, usize)>,
+    buf: String,
+    unit: Option<(String, usize)>,
+    material: Material,
+    layout: Option<Layout>,
+    saw_data_definition: bool,
+    basis: Option<PendingBasis>,
+    block: Option<BasisBlock>,
+    wavelength: Option<Option<Wavelength>>,
+    wdb: Option<PendingBlock>,
+    components: Vec<Component>,
+}
+
+impl<'a, 'r> Parser<'a, 'r> {
+    fn new(text: &'a str, file: &'a str, registry: &'r mut Registry) -> Self {
+        Parser {
+            text,
+            file,
+            registry,
+            stack: Vec::new(),
+            buf: String::new(),
+            unit: None,
+            material: Material::default(),
+            layout: None,
+            saw_data_definition: false,
+            basis: None,
+            block: None,
+            wavelength: None,
+            wdb: None,
+            components: Vec::new(),
+        }
+    }
+
+    fn err(&self, at: usize, what: impl Into<String>) -> Error {
+        let (line, col) = line_col(self.text.as_bytes(), at);
+        Error::Parse { file: self.file.to_string(), line, col, what: what.into() }
+    }
+
+    fn offset_of(&self, s: &str) -> Option<usize> {
+        let base = self.text.as_ptr() as usize;
+        let p = s.as_ptr() as usize;
+        (p >= base && p + s.len() <= base + self.text.len()).then(|| p - base)
+    }
+
+    fn run(mut self) -> Result<BsdfFile, Error> {
+        let mut reader = quick_xml::Reader::from_str(self.text);
+        reader.config_mut().check_end_names = true;
+        let mut saw_root = false;
+        loop {
+            let at = reader.buffer_position() as usize;
+            let ev = match reader.read_event() {
+                Ok(ev) => ev,
+                Err(e) => {
+                    let pos = (reader.error_position() as usize).min(self.text.len());
+                    return Err(self.err(pos, format!("malformed XML: {e}")));
+                }
+            };
+            match ev {
+                Event::Start(e) => {
+                    saw_root = true;
+                    let tag = tag_of(e.local_name().as_ref());
+                    self.start(tag, at, &e)?;
+                    self.stack.push((tag, at));
+                }
+                Event::Empty(e) => {
+                    saw_root = true;
+                    let tag = tag_of(e.local_name().as_ref());
+                    self.start(tag, at, &e)?;
+                    self.end(tag, at)?;
+                }
+                Event::End(_) => {
+                    let (tag, start) = self.stack.pop().expect("quick-xml checks end names");
+                    self.end(tag, start)?;
+                }
+                Event::Text(t) => {
+                    let s: &'a str = match t.into_inner() {
+                        std::borrow::Cow::Borrowed(s) => s,
+                        std::borrow::Cow::Owned(s) => {
+                            return Err(self.err(at, format!("unexpected text form '{s}'")));
+                        }
+                    };
+                    self.text_event(s, at)?;
+                }
+                Event::CData(t) => {
+                    let s: &'a str = match t.into_inner() {
+                        std::borrow::Cow::Borrowed(s) => s,
+                        std::borrow::Cow::Owned(s) => {
+                            return Err(self.err(at, format!("unexpected CDATA form '{s}'")));
+                        }
+                    };
+                    self.text_event(s, at)?;
+                }
+                Event::GeneralRef(r) => {
+                    let c = match r.resolve_char_ref() {
+                        Ok(Some(c)) => Some(c),
+                        Ok(None) => match r.as_ref() {
+                            "amp" => Some('&'),
+                            "lt" => Some('<'),
+                            "gt" => Some('>'),
+                            "quot" => Some('"'),
+                            "apos" => Some('\''),
+                            _ => None,
+                        },
+                        Err(_) => None,
+                    };
+                    let Some(c) = c else {
+                        return Err(self.err(at, format!("unknown entity reference '&{};'", r.as_ref())));
+                    };
+                    if self.top() == Some(Tag::ScatteringData) {
+                        return Err(self.err(at, "entity reference inside ScatteringData: expected numbers"));
+                    }
+                    self.buf.push(c);
+                }
+                Event::Eof => break,
+                _ => {}
+            }
+        }
+        if let Some(&(_, start)) = self.stack.last() {
+            let name = self.element_name_at(start);
+            return Err(self.err(self.text.len(), format!("file ends inside <{name}> (opened at {})", self.pos(start))));
+        }
+        if !saw_root {
+            return Err(self.err(self.text.len(), "no XML element found (empty or not an XML file)"));
+        }
+        if self.layout.is_none() {
+            return Err(Error::Invalid {
+                file: self.file.into(),
+                what: "missing IncidentDataStructure: no BSDF data in this file (a template?)".into(),
+            });
+        }
+        if self.components.is_empty() {
+            return Err(Error::Invalid {
+                file: self.file.into(),
+                what: "no WavelengthDataBlock with Visible, CIE-X or CIE-Z data".into(),
+            });
+        }
+        Ok(BsdfFile { material: self.material, components: self.components })
+    }
+
+    fn pos(&self, at: usize) -> String {
+        let (l, c) = line_col(self.text.as_bytes(), at);
+        format!("line {l}, column {c}")
+    }
+
+    fn element_name_at(&self, at: usize) -> String {
+        let rest = &self.text[at.min(self.text.len())..];
+        let rest = rest.strip_prefix('<').unwrap_or(rest);
+        rest.split(|c: char| c.is_whitespace() || c == '>' || c == '/').next().unwrap_or("?").to_string()
+    }
+
+    fn top(&self) -> Option<Tag> {
+        self.stack.last().map(|s| s.0)
+    }
+
+    fn start(&mut self, tag: Tag, at: usize, e: &quick_xml::events::BytesStart) -> Result<(), Error> {
+        self.buf.clear();
+        match tag {
+            Tag::Thickness | Tag::Width | Tag::Height => {
+                self.unit = match e.try_get_attribute("unit") {
+                    Ok(Some(a)) => {
+                        let v = a
+                            .normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                            .map_err(|er| self.err(at, format!("bad unit attribute: {er}")))?;
+                        Some((v.into_owned(), at))
+                    }
+                    Ok(None) => None,
+                    Err(er) => return Err(self.err(at, format!("bad attribute: {er}"))),
+                };
+            }
+            Tag::DataDefinition => self.saw_data_definition = true,
+            Tag::AngleBasis if self.top() == Some(Tag::DataDefinition) => {
+                self.basis = Some(PendingBasis { at, ..Default::default() });
+            }
+            Tag::AngleBasisBlock => {
+                if self.basis.is_none() {
+                    return Err(self.err(at, "AngleBasisBlock outside an AngleBasis"));
+                }
+                self.block = Some(BasisBlock { at, ..Default::default() });
+            }
+            Tag::WavelengthData => self.wavelength = Some(None),
+            Tag::WavelengthDataBlock => {
+                if self.wavelength.is_none() {
+                    return Err(self.err(at, "WavelengthDataBlock outside a WavelengthData"));
+                }
+                self.wdb = Some(PendingBlock {
+                    direction: None,
+                    cols: None,
+                    rows: None,
+                    values: Vec::new(),
+                    data_at: None,
+                    first_extra: None,
+                    expected: None,
+                    at,
+                });
+            }
+            Tag::ScatteringData => {
+                let expected = self.wdb.as_ref().and_then(|b| {
+                    let c = self.registry.get(&b.cols.as_ref()?.0)?;
+                    let r = self.registry.get(&b.rows.as_ref()?.0)?;
+                    Some(c.len() * r.len())
+                });
+                let Some(b) = self.wdb.as_mut() else {
+                    return Err(self.err(at, "ScatteringData outside a WavelengthDataBlock"));
+                };
+                if b.data_at.is_some() {
+                    return Err(self.err(at, "a second ScatteringData in the same WavelengthDataBlock"));
+                }
+                b.data_at = Some(at);
+                b.expected = expected;
+                if let Some(n) = expected {
+                    b.values.reserve_exact(n);
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn text_event(&mut self, s: &'a str, at: usize) -> Result<(), Error> {
+        if self.top() != Some(Tag::ScatteringData) {
+            if !self.stack.is_empty() {
+                self.buf.push_str(s);
+            }
+            return Ok(());
+        }
+        let base = self.offset_of(s).unwrap_or(at);
+        let bytes = s.as_bytes();
+        let mut i = 0;
+        while i < bytes.len() {
+            while i < bytes.len() && is_sep(bytes[i]) {
+                i += 1;
+            }
+            let start = i;
+            while i < bytes.len() && !is_sep(bytes[i]) {
+                i += 1;
+            }
+            if start == i {
+                break;
+            }
+            let tok = &s[start..i];
+            let v: f32 = match tok.parse() {
+                Ok(v) => v,
+                Err(_) => return Err(self.err(base + start, format!("'{tok}' is not a number"))),
+            };
+            if !v.is_finite() {
+                let what = if tok.parse::<f64>().is_ok_and(|d| d.is_finite()) {
+                    format!("value {tok} is out of the range of Radiance's float")
+                } else {
+                    format!("value '{tok}' is not a finite number")
+                };
+                return Err(self.err(base + start, what));
+            }
+            let b = self.wdb.as_mut().expect("ScatteringData is inside a block");
+            if b.expected == Some(b.values.len()) && b.first_extra.is_none() {
+                b.first_extra = Some(base + start);
+            }
+            b.values.push(v as f64);
+        }
+        Ok(())
+    }
+
+    fn take_text(&mut self) -> String {
+        std::mem::take(&mut self.buf).trim().to_string()
+    }
+
+    fn number(&self, s: &str, at: usize, what: &str) -> Result<f64, Error> {
+        match s.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(self.err(at, format!("{what}: '{s}' is not a finite number"))),
+        }
+    }
+
+    /// Called with the element already off the stack: `top()` is its parent.
+    fn end(&mut self, tag: Tag, at: usize) -> Result<(), Error> {
+        let parent = self.top();
+        let in_material = parent == Some(Tag::Material);
+        match tag {
+            Tag::Name if in_material => self.material.name = self.take_text(),
+            Tag::Manufacturer if in_material => self.material.manufacturer = self.take_text(),
+            Tag::DeviceType if in_material => self.material.device_type = self.take_text(),
+            Tag::Thickness | Tag::Width | Tag::Height if in_material => {
+                let t = self.take_text();
+                let unit = self.unit.take();
+                let v = if t.is_empty() {
+                    None
+                } else {
+                    let what = match tag {
+                        Tag::Thickness => "Thickness",
+                        Tag::Width => "Width",
+                        _ => "Height",
+                    };
+                    let v = self.number(&t, at, what)?;
+                    let scale = match &unit {
+                        None => 1.0,
+                        Some((u, uat)) => unit_scale(u).ok_or_else(|| {
+                            self.err(*uat, format!("unknown unit '{u}' (expected Meter, Centimeter, Millimeter, Foot or Inch)"))
+                        })?,
+                    };
+                    Some(v * scale)
+                };
+                match tag {
+                    Tag::Thickness => self.material.thickness = v,
+                    Tag::Width => self.material.width = v,
+                    _ => self.material.height = v,
+                }
+            }
+            Tag::IncidentDataStructure => {
+                let t = self.take_text();
+                self.layout = Some(match t.as_str() {
+                    "Columns" => Layout::Columns,
+                    "Rows" => Layout::Rows,
+                    s if s.starts_with("TensorTree") => {
+                        return Err(Error::Unsupported {
+                            file: self.file.into(),
+                            what: format!(
+                                "tensor-tree BSDF (IncidentDataStructure {s}): only matrix BSDFs (Columns/Rows) are supported"
+                            ),
+                        });
+                    }
+                    s => {
+                        return Err(
+                            self.err(at, format!("IncidentDataStructure '{s}': expected Columns or Rows (or TensorTree3/4)"))
+                        );
+                    }
+                });
+            }
+            Tag::AngleBasisName if parent == Some(Tag::AngleBasis) => {
+                let t = self.take_text();
+                if let Some(b) = self.basis.as_mut() {
+                    b.name = Some(t);
+                }
+            }
+            Tag::NPhis | Tag::LowerTheta | Tag::UpperTheta if self.block.is_some() => {
+                let t = self.take_text();
+                if tag == Tag::NPhis {
+                    let n: usize = t.parse().map_err(|_| self.err(at, format!("nPhis: '{t}' is not a count")))?;
+                    self.block.as_mut().unwrap().nphis = Some((n, at));
+                } else {
+                    let v = self.number(&t, at, if tag == Tag::LowerTheta { "LowerTheta" } else { "UpperTheta" })?;
+                    let b = self.block.as_mut().unwrap();
+                    if tag == Tag::LowerTheta { b.lower = Some((v, at)) } else { b.upper = Some((v, at)) }
+                }
+            }
+            Tag::AngleBasisBlock => {
+                let blk = self.block.take().expect("started");
+                if blk.nphis.is_none() || blk.lower.is_none() || blk.upper.is_none() {
+                    return Err(self.err(blk.at, "AngleBasisBlock needs nPhis and ThetaBounds (LowerTheta, UpperTheta)"));
+                }
+                self.basis.as_mut().expect("checked at start").blocks.push(blk);
+            }
+            Tag::AngleBasis if parent == Some(Tag::DataDefinition) => {
+                let pb = self.basis.take().expect("started");
+                self.finish_basis(pb)?;
+            }
+            Tag::Wavelength if parent == Some(Tag::WavelengthData) => {
+                let t = self.take_text();
+                self.wavelength = Some(Wavelength::parse(&t));
+            }
+            Tag::WavelengthDataDirection if self.wdb.is_some() => {
+                let t = self.take_text();
+                let d = Direction::parse(&t).ok_or_else(|| {
+                    self.err(
+                        at,
+                        format!(
+                            "WavelengthDataDirection '{t}': expected Transmission Front, Transmission Back, Reflection Front or Reflection Back"
+                        ),
+                    )
+                })?;
+                self.wdb.as_mut().unwrap().direction = Some(d);
+            }
+            Tag::ColumnAngleBasis | Tag::RowAngleBasis if self.wdb.is_some() => {
+                let t = self.take_text();
+                let b = self.wdb.as_mut().unwrap();
+                if tag == Tag::ColumnAngleBasis { b.cols = Some((t, at)) } else { b.rows = Some((t, at)) }
+            }
+            Tag::WavelengthDataBlock => {
+                let b = self.wdb.take().expect("started");
+                self.finish_block(b)?;
+            }
+            Tag::WavelengthData => self.wavelength = None,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn finish_basis(&mut self, pb: PendingBasis) -> Result<(), Error> {
+        let Some(name) = pb.name.filter(|n| !n.is_empty()) else {
+            return Err(self.err(pb.at, "AngleBasis without an AngleBasisName"));
+        };
+        if pb.blocks.is_empty() {
+            return Err(self.err(pb.at, format!("AngleBasis '{name}' has no AngleBasisBlock")));
+        }
+        let mut defs = Vec::with_capacity(pb.blocks.len() + 1);
+        let mut prev_upper: Option<f64> = None;
+        for (k, b) in pb.blocks.iter().enumerate() {
+            let (n, nat) = b.nphis.unwrap();
+            let (lo, loat) = b.lower.unwrap();
+            let (hi, hiat) = b.upper.unwrap();
+            match prev_upper {
+                None if lo != 0.0 => {
+                    return Err(
+                        self.err(loat, format!("AngleBasis '{name}': the first block must start at LowerTheta 0, not {lo}"))
+                    );
+                }
+                Some(p) if (lo - p).abs() > 1e-6 => {
+                    let kind = if lo > p { "a gap" } else { "an overlap" };
+                    return Err(self.err(
+                        loat,
+                        format!("AngleBasis '{name}', block {}: LowerTheta {lo} does not meet the previous UpperTheta {p} ({kind} between bands)", k + 1),
+                    ));
+                }
+                _ => {}
+            }
+            if hi <= lo {
+                return Err(
+                    self.err(hiat, format!("AngleBasis '{name}', block {}: UpperTheta {hi} is not above LowerTheta {lo}", k + 1))
+                );
+            }
+            if (k == 0) != (n == 1) {
+                let what = if k == 0 {
+                    "the first block (the cap) must have nPhis 1"
+                } else {
+                    "only the first block (the cap) may have nPhis 1"
+                };
+                return Err(self.err(nat, format!("AngleBasis '{name}', block {}: {what}, found {n}", k + 1)));
+            }
+            // Use the previous upper bound so that rounding in the file cannot open a gap.
+            defs.push((prev_upper.unwrap_or(0.0), n));
+            prev_upper = Some(hi);
+        }
+        let last = prev_upper.unwrap();
+        if (last - 90.0).abs() > 1e-6 {
+            let at = pb.blocks.last().unwrap().upper.unwrap().1;
+            return Err(self.err(at, format!("AngleBasis '{name}': the last block must end at UpperTheta 90, not {last}")));
+        }
+        defs.push((90.0, 0));
+        let basis = Basis::new(&name, &defs).map_err(|e| self.err(pb.at, e.to_string()))?;
+        self.registry.register(basis).map_err(|e| self.err(pb.at, e.to_string()))?;
+        Ok(())
+    }
+
+    fn finish_block(&mut self, b: PendingBlock) -> Result<(), Error> {
+        let Some(Some(wavelength)) = self.wavelength else {
+            return Ok(()); // Solar, NIR, ...: Radiance skips them too.
+        };
+        let Some(direction) = b.direction else {
+            return Err(self.err(b.at, "WavelengthDataBlock without a WavelengthDataDirection"));
+        };
+        let basis = |p: &Parser, which: &str, v: &Option<(String, usize)>| -> Result<Arc<Basis>, Error> {
+            let Some((name, at)) = v else {
+                return Err(p.err(b.at, format!("WavelengthDataBlock without a {which}")));
+            };
+            p.registry.get(name).ok_or_else(|| {
+                let known: Vec<&str> = p.registry.names().collect();
+                p.err(
+                    *at,
+                    format!(
+                        "unknown angle basis '{name}' (known: {}; other bases must be defined in an AngleBasis block)",
+                        known.join(", ")
+                    ),
+                )
+            })
+        };
+        let cols = basis(self, "ColumnAngleBasis", &b.cols)?;
+        let rows = basis(self, "RowAngleBasis", &b.rows)?;
+        let Some(data_at) = b.data_at else {
+            return Err(self.err(b.at, "WavelengthDataBlock without ScatteringData"));
+        };
+        let (ninc, nout) = (cols.len(), rows.len());
+        let n = ninc * nout;
+        if b.values.len() != n {
+            let what = format!(
+                "ScatteringData has {} values, expected {n} ({nout} rows ({}) x {ninc} columns ({}))",
+                b.values.len(),
+                rows.name(),
+                cols.name()
+            );
+            return Err(self.err(b.first_extra.unwrap_or(data_at), what));
+        }
+        if self.components.iter().any(|c| c.direction == direction && c.wavelength == wavelength) {
+            return Err(self.err(b.at, format!("a second '{}' block for {}", direction.as_str(), wavelength.as_str())));
+        }
+        let data = match self.layout {
+            Some(Layout::Rows) => {
+                // Rows: ninc lines of nout values, the transpose of our layout.
+                let mut d = vec![0.0; n];
+                for i in 0..ninc {
+                    for o in 0..nout {
+                        d[o * ninc + i] = b.values[i * nout + o];
+                    }
+                }
+                d
+            }
+            _ => b.values,
+        };
+        self.components.push(Component { direction, wavelength, matrix: Matrix { cols, rows, data } });
+        Ok(())
+    }
+}
+
+fn is_sep(c: u8) -> bool {
+    matches!(c, b' ' | b'\t' | b'\n' | b'\r' | b',')
+}
+
+fn unit_scale(u: &str) -> Option<f64> {
+    Some(match u.to_ascii_lowercase().as_str() {
+        "meter" | "meters" | "metre" | "m" => 1.0,
+        "centimeter" | "centimeters" | "cm" => 0.01,
+        "millimeter" | "millimeters" | "mm" => 0.001,
+        "foot" | "feet" | "ft" => 0.3048,
+        "inch" | "inches" | "in" => 0.0254,
+        _ => return None,
+    })
+}
+
+/// 1-based line and column (in characters) of a byte offset.
+fn line_col(text: &[u8], at: usize) -> (usize, usize) {
+    let at = at.min(text.len());
+    let before = &text[..at];
+    let line = 1 + before.iter().filter(|&&c| c == b'\n').count();
+    let line_start = before.iter().rposition(|&c| c == b'\n').map_or(0, |p| p + 1);
+    let col = 1 + before[line_start..].iter().filter(|&&c| (c & 0xC0) != 0x80).count();
+    (line, col)
+}
+
+// ---------------------------------------------------------------------------------------
+// Writer
+
+fn check_writable(file: &BsdfFile, name: &str) -> Result<(), Error> {
+    let invalid = |what: String| Error::Invalid { file: name.to_string(), what };
+    if file.components.is_empty() {
+        return Err(invalid("nothing to write: no components".into()));
+    }
+    let mut seen: HashMap<&str, &Basis> = HashMap::new();
+    let builtin = Registry::klems_only();
+    for (k, c) in file.components.iter().enumerate() {
+        let m = &c.matrix;
+        if m.data.len() != m.ninc() * m.nout() {
+            return Err(invalid(format!(
+                "component {k} ({}): {} values for {} x {} patches",
+                c.direction.as_str(),
+                m.data.len(),
+                m.nout(),
+                m.ninc()
+            )));
+        }
+        if let Some(p) = m.data.iter().position(|v| !(*v as f32).is_finite()) {
+            return Err(invalid(format!(
+                "component {k} ({}): value {} at row {}, column {} is not a finite float",
+                c.direction.as_str(),
+                m.data[p],
+                p / m.ninc(),
+                p % m.ninc()
+            )));
+        }
+        if file.components[..k].iter().any(|o| o.direction == c.direction && o.wavelength == c.wavelength) {
+            return Err(invalid(format!("two components for {} / {}", c.direction.as_str(), c.wavelength.as_str())));
+        }
+        for b in [&m.cols, &m.rows] {
+            if let Some(known) = seen.get(b.name())
+                && !known.same_definition(b)
+            {
+                return Err(invalid(format!("two different bases named '{}':\n  {known}\n  {b}", b.name())));
+            }
+            if let Some(k) = builtin.get(b.name())
+                && !k.same_definition(b)
+            {
+                return Err(invalid(format!(
+                    "basis '{}' differs from Radiance's built-in one, which Radiance would use instead:\n  built in: {k}\n  this one: {b}",
+                    b.name()
+                )));
+            }
+            seen.insert(b.name(), b);
+        }
+    }
+    Ok(())
+}
+
+fn esc(s: &str) -> std::borrow::Cow<'_, str> {
+    quick_xml::escape::escape(s)
+}
+
+/// Shortest decimal that reads back as the same f32; exponent form outside [1e-4, 1e7)
+/// keeps tiny and huge values short.
+fn write_value(w: &mut dyn Write, v: f64) -> io::Result<()> {
+    let f = v as f32;
+    let a = f.abs();
+    if f == 0.0 {
+        w.write_all(b"0")
+    } else if (1e-4..1e7).contains(&a) {
+        write!(w, "{f}")
+    } else {
+        write!(w, "{f:e}")
+    }
+}
+
+fn fmt_length(v: f64) -> String {
+    format!("{v}")
+}
+
+fn is_builtin(name: &str) -> bool {
+    [KLEMS_FULL, KLEMS_HALF, KLEMS_QUARTER].contains(&name)
+}
+
+fn emit(w: &mut dyn Write, file: &BsdfFile, opts: &WriteOptions) -> io::Result<()> {
+    let m = &file.material;
+    writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#)?;
+    writeln!(
+        w,
+        r#"<WindowElement xmlns="http://windows.lbl.gov" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:schemaLocation="http://windows.lbl.gov/BSDF-v1.4.xsd">"#
+    )?;
+    writeln!(w, "<!-- Written by cfsrad {} -->", env!("CARGO_PKG_VERSION"))?;
+    writeln!(w, "<WindowElementType>System</WindowElementType>")?;
+    writeln!(w, "<FileType>BSDF</FileType>")?;
+    writeln!(w, "<Optical>\n<Layer>\n\t<Material>")?;
+    writeln!(w, "\t\t<Name>{}</Name>", esc(&m.name))?;
+    writeln!(w, "\t\t<Manufacturer>{}</Manufacturer>", esc(&m.manufacturer))?;
+    if let Some(t) = m.thickness {
+        writeln!(w, "\t\t<Thickness unit=\"Meter\">{}</Thickness>", fmt_length(t))?;
+    }
+    let dt = if m.device_type.is_empty() { "Other" } else { m.device_type.as_str() };
+    writeln!(w, "\t\t<DeviceType>{}</DeviceType>", esc(dt))?;
+    if let Some(v) = m.width {
+        writeln!(w, "\t\t<Width unit=\"Meter\">{}</Width>", fmt_length(v))?;
+    }
+    if let Some(v) = m.height {
+        writeln!(w, "\t\t<Height unit=\"Meter\">{}</Height>", fmt_length(v))?;
+    }
+    writeln!(w, "\t</Material>")?;
+    writeln!(w, "\t<DataDefinition>\n\t\t<IncidentDataStructure>Columns</IncidentDataStructure>")?;
+    let mut defined: Vec<&str> = Vec::new();
+    if !opts.legacy {
+        for c in &file.components {
+            for b in [&c.matrix.cols, &c.matrix.rows] {
+                if is_builtin(b.name()) || defined.contains(&b.name()) {
+                    continue;
+                }
+                defined.push(b.name());
+                write_basis(w, b)?;
+            }
+        }
+    }
+    writeln!(w, "\t</DataDefinition>")?;
+    for c in &file.components {
+        let (detector, sdt) = (
+            match c.wavelength {
+                Wavelength::Visible => "ASTM E308 1931 Y.dsp",
+                Wavelength::CieX => "ASTM E308 1931 X.dsp",
+                Wavelength::CieZ => "ASTM E308 1931 Z.dsp",
+            },
+            match c.direction {
+                Direction::TransmissionFront | Direction::TransmissionBack => "BTDF",
+                _ => "BRDF",
+            },
+        );
+        writeln!(w, "\t<WavelengthData>\n\t\t<LayerNumber>System</LayerNumber>")?;
+        writeln!(w, "\t\t<Wavelength unit=\"Integral\">{}</Wavelength>", c.wavelength.as_str())?;
+        writeln!(w, "\t\t<SourceSpectrum>CIE Illuminant D65 1nm.ssp</SourceSpectrum>")?;
+        writeln!(w, "\t\t<DetectorSpectrum>{detector}</DetectorSpectrum>")?;
+        writeln!(w, "\t\t<WavelengthDataBlock>")?;
+        writeln!(w, "\t\t\t<WavelengthDataDirection>{}</WavelengthDataDirection>", c.direction.as_str())?;
+        writeln!(w, "\t\t\t<ColumnAngleBasis>{}</ColumnAngleBasis>", esc(c.matrix.cols.name()))?;
+        writeln!(w, "\t\t\t<RowAngleBasis>{}</RowAngleBasis>", esc(c.matrix.rows.name()))?;
+        writeln!(w, "\t\t\t<ScatteringDataType>{sdt}</ScatteringDataType>")?;
+        writeln!(w, "\t\t\t<ScatteringData>")?;
+        let ninc = c.matrix.ninc();
+        for row in c.matrix.data.chunks(ninc.max(1)) {
+            for (i, &v) in row.iter().enumerate() {
+                if i > 0 {
+                    w.write_all(b" ")?;
+                }
+                write_value(w, v)?;
+            }
+            w.write_all(b"\n")?;
+        }
+        writeln!(w, "\t\t\t</ScatteringData>\n\t\t</WavelengthDataBlock>\n\t</WavelengthData>")?;
+    }
+    writeln!(w, "</Layer>\n</Optical>\n</WindowElement>")?;
+    Ok(())
+}
+
+fn write_basis(w: &mut dyn Write, b: &Basis) -> io::Result<()> {
+    writeln!(w, "\t\t<AngleBasis>\n\t\t\t<AngleBasisName>{}</AngleBasisName>", esc(b.name()))?;
+    for (k, band) in b.bands().iter().enumerate() {
+        let theta = if k == 0 { 0.0 } else { 0.5 * (band.tmin + band.tmax) };
+        writeln!(w, "\t\t\t<AngleBasisBlock>")?;
+        writeln!(w, "\t\t\t\t<Theta>{theta}</Theta>\n\t\t\t\t<nPhis>{}</nPhis>", band.nphis)?;
+        writeln!(
+            w,
+            "\t\t\t\t<ThetaBounds>\n\t\t\t\t\t<LowerTheta>{}</LowerTheta>\n\t\t\t\t\t<UpperTheta>{}</UpperTheta>\n\t\t\t\t</ThetaBounds>",
+            band.tmin, band.tmax
+        )?;
+        writeln!(w, "\t\t\t</AngleBasisBlock>")?;
+    }
+    writeln!(w, "\t\t</AngleBasis>")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_and_column() {
+        let t = "ab\ncdé\nf";
+        assert_eq!(line_col(t.as_bytes(), 0), (1, 1));
+        assert_eq!(line_col(t.as_bytes(), 3), (2, 1));
+        assert_eq!(line_col(t.as_bytes(), 7), (2, 4));
+        assert_eq!(line_col(t.as_bytes(), 8), (3, 1));
+    }
+
+    #[test]
+    fn value_repr_round_trips_as_f32() {
+        for v in [0.0, 1.0, 0.1, 1.0 / 3.0, 1e-30, 123456789.0, -2.5e-5, 3.4e38, 1.17e-38, 0.15915494309189535] {
+            let mut out = Vec::new();
+            write_value(&mut out, v).unwrap();
+            let s = String::from_utf8(out).unwrap();
+            assert_eq!(s.parse::<f32>().unwrap(), v as f32, "{v} -> {s}");
+            assert!(s.len() <= 14, "{s}");
+        }
+    }
+}
