@@ -27,23 +27,38 @@ pub enum What {
         /// Repetitions (the best of each is reported).
         #[arg(long, default_value_t = 5)]
         repeat: usize,
+        /// Ambient bounces (0: the cheapest rays, where the I/O path weighs most).
+        #[arg(long, default_value_t = 0)]
+        ab: u32,
+        /// Ambient divisions, with the ambient cache off (-aa 0), when --ab > 0: rays as
+        /// costly as mkillum's or a sensor grid's.
+        #[arg(long, default_value_t = 64)]
+        ad: u32,
     },
 }
 
 pub fn run(args: Args) -> anyhow::Result<i32> {
     match args.what {
-        What::Rtrace { rays, batch, repeat } => bench_rtrace(rays, batch.max(1), repeat.max(1)),
+        What::Rtrace { rays, batch, repeat, ab, ad } => bench_rtrace(rays, batch.max(1), repeat.max(1), ab, ad),
     }
 }
 
-fn bench_rtrace(nrays: usize, batch: usize, repeat: usize) -> anyhow::Result<i32> {
+fn bench_rtrace(nrays: usize, batch: usize, repeat: usize, ab: u32, ad: u32) -> anyhow::Result<i32> {
     let engine = Engine::ensure()?;
     let dir = tempfile::tempdir()?;
     let oct = dir.path().join("bench.oct");
-    // A room-sized box under a sky: cheap rays, so the I/O path weighs as much as it can.
-    let scene = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n\
+    // A room open to the south under a winter sky with sun: with -ab 0 the cheapest rays
+    // that still see light, so the I/O path weighs as much as it can; --ab 1 for rays as
+    // costly as mkillum's or a sensor grid's.
+    let scene = "!gensky 12 21 12 -a 46.52 -o -6.57 -m -15\n\
+        skyfunc glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n\
+        skyfunc glow groundglow 0 0 4 1 1 1 0\ngroundglow source ground 0 0 4 0 0 -1 180\n\
         void plastic grey 0 0 5 .5 .5 .5 0 0\n\
-        !genbox grey room 4 6 3 -i\n";
+        grey polygon floor 0 0 12 0 0 0 4 0 0 4 6 0 0 6 0\n\
+        grey polygon ceiling 0 0 12 0 0 3 0 6 3 4 6 3 4 0 3\n\
+        grey polygon north 0 0 12 0 6 0 4 6 0 4 6 3 0 6 3\n\
+        grey polygon west 0 0 12 0 0 0 0 6 0 0 6 3 0 0 3\n\
+        grey polygon east 0 0 12 4 0 0 4 0 3 4 6 3 4 6 0\n";
     Oconv::new().text(scene).cwd(dir.path()).build(engine, &oct)?;
     let rays: Vec<Ray> = (0..nrays)
         .map(|k| {
@@ -57,7 +72,11 @@ fn bench_rtrace(nrays: usize, batch: usize, repeat: usize) -> anyhow::Result<i32
             bin.extend_from_slice(&(*v as f32).to_ne_bytes());
         }
     }
-    let rt = Rtrace::new(&oct).options(RenderOptions { ab: Some(0), ..Default::default() });
+    let rt = Rtrace::new(&oct).options(if ab == 0 {
+        RenderOptions { ab: Some(0), ..Default::default() }
+    } else {
+        RenderOptions { ab: Some(ab), ad: Some(ad), aa: Some(0.0), ..Default::default() }
+    });
 
     let mut best_direct = f64::INFINITY;
     let mut best_wrapper = f64::INFINITY;
@@ -94,7 +113,7 @@ fn bench_rtrace(nrays: usize, batch: usize, repeat: usize) -> anyhow::Result<i32
         best_wrapper = best_wrapper.min(t.elapsed().as_secs_f64());
     }
     let (rd, rw) = (nrays as f64 / best_direct, nrays as f64 / best_wrapper);
-    println!("rays: {nrays}, batch: {batch}, best of {repeat}");
+    println!("rays: {nrays}, batch: {batch}, -ab {ab}{}, best of {repeat}", if ab > 0 { format!(" -ad {ad} -aa 0") } else { String::new() });
     println!("upstream rtrace, rays piped in:   {:>10.0} rays/s ({best_direct:.3} s)", rd);
     println!("persistent wrapper, batched:   {:>10.0} rays/s ({best_wrapper:.3} s)", rw);
     println!("ratio wrapper/direct: {:.3}", rw / rd);

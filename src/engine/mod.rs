@@ -129,6 +129,12 @@ impl Engine {
     pub fn command_with(&self, name: &str, extra: &[&Path]) -> Command {
         let mut c = Command::new(self.program(name));
         c.env("RAYPATH", self.raypath(extra));
+        // Engine programs start each other (`!gensky` in a scene, mkillum's rtrace), by name.
+        let mut dirs = vec![self.bin.clone()];
+        dirs.extend(std::env::var_os("PATH").iter().flat_map(std::env::split_paths));
+        if let Ok(p) = std::env::join_paths(dirs) {
+            c.env("PATH", p);
+        }
         c
     }
 
