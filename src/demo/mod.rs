@@ -426,6 +426,14 @@ pub fn ceiling_share(ceiling: f64, workplane: f64) -> f64 {
     }
 }
 
+/// Progress bars draw only on a terminal; in a log (CI, `2> file`) each step gets a line.
+fn log_line(progress: bool, pb: &ProgressBar, msg: &str) {
+    use std::io::IsTerminal;
+    if progress && !std::io::stderr().is_terminal() {
+        eprintln!("cfsrad demo: {}: {msg} ({:.1} s)", pb.prefix(), pb.elapsed().as_secs_f64());
+    }
+}
+
 /// Runs the demo; returns the summary (also written to summary.json) and whether every
 /// step succeeded.
 pub fn run(opts: &Options) -> anyhow::Result<(Value, bool)> {
@@ -462,10 +470,12 @@ pub fn run(opts: &Options) -> anyhow::Result<(Value, bool)> {
     let sample = make_sample(&out, &suns);
     let t_sample = secs(t.elapsed());
     pb.set_position(2);
-    pb.finish_with_message(match &sample.error {
+    let msg = match &sample.error {
         None => format!("τ(normal) = {:.3}", sample.tau_normal),
         Some(e) => format!("FAILED: {e}"),
-    });
+    };
+    log_line(opts.progress, &pb, &msg);
+    pb.finish_with_message(msg);
 
     let work_root = out.join("work");
     let jobs: Vec<(usize, usize)> = (0..DATES.len())
@@ -500,11 +510,15 @@ pub fn run(opts: &Options) -> anyhow::Result<(Value, bool)> {
                     let work = work_root.join(format!("{key}_{}", VARIANTS[v].0));
                     let r = run_job(engine, &st, &work, m, day, VARIANTS[v].0, xml, pb);
                     match &r.error {
-                        None => pb.finish_with_message("done"),
-                        Some(e) => pb.abandon_with_message(format!(
-                            "FAILED: {}",
-                            e.lines().next().unwrap_or("")
-                        )),
+                        None => {
+                            log_line(opts.progress, pb, "done");
+                            pb.finish_with_message("done")
+                        }
+                        Some(e) => {
+                            let msg = format!("FAILED: {}", e.lines().next().unwrap_or(""));
+                            log_line(opts.progress, pb, &msg);
+                            pb.abandon_with_message(msg)
+                        }
                     }
                     results.lock().unwrap()[k] = Some(r);
                 }
@@ -694,6 +708,7 @@ pub fn run(opts: &Options) -> anyhow::Result<(Value, bool)> {
     let html = out.join("index.html");
     crate::fsutil::write_bytes_atomic(&html, page(&summary).as_bytes())
         .with_context(|| format!("writing {}", html.display()))?;
+    log_line(opts.progress, &pw, &html.display().to_string());
     pw.finish_with_message(format!("{}", html.display()));
     Ok((summary, complete))
 }
