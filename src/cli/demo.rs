@@ -1,6 +1,5 @@
 //! `cfsrad demo [--quick] [--out DIR]`: the paper's LESO office end to end.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
@@ -20,7 +19,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let opts = crate::demo::Options {
         quick: a.quick,
         out: a.out.clone(),
-        progress: !a.no_progress && std::io::stderr().is_terminal(),
+        progress: !a.no_progress,
     };
     let (summary, complete) = crate::demo::run(&opts)?;
     println!("{}", summary["title"].as_str().unwrap_or(""));

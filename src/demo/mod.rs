@@ -145,9 +145,16 @@ fn find_sibling(name: &str) -> anyhow::Result<PathBuf> {
 }
 
 fn run_tool(prog: &Path, args: &[&std::ffi::OsStr], what: &str) -> anyhow::Result<String> {
-    let out = std::process::Command::new(prog)
+    let child = std::process::Command::new(prog)
         .args(args)
-        .output()
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .with_context(|| format!("cannot run {}", prog.display()))?;
+    let _guard = crate::interrupt::ChildGuard::new(child.id());
+    let out = child
+        .wait_with_output()
         .with_context(|| format!("cannot run {}", prog.display()))?;
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     if !out.status.success() {
@@ -430,7 +437,7 @@ pub fn ceiling_share(ceiling: f64, workplane: f64) -> f64 {
 fn log_line(progress: bool, pb: &ProgressBar, msg: &str) {
     use std::io::IsTerminal;
     if progress && !std::io::stderr().is_terminal() {
-        eprintln!("cfsrad demo: {}: {msg} ({:.1} s)", pb.prefix(), pb.elapsed().as_secs_f64());
+        eprintln!("cfsrad demo: {}: {msg} (t = {:.1} s)", pb.prefix(), pb.elapsed().as_secs_f64());
     }
 }
 
@@ -469,6 +476,7 @@ pub fn run(opts: &Options) -> anyhow::Result<(Value, bool)> {
     let t = Instant::now();
     let sample = make_sample(&out, &suns);
     let t_sample = secs(t.elapsed());
+    crate::interrupt::check()?;
     pb.set_position(2);
     let msg = match &sample.error {
         None => format!("τ(normal) = {:.3}", sample.tau_normal),
@@ -500,6 +508,9 @@ pub fn run(opts: &Options) -> anyhow::Result<(Value, bool)> {
         for _ in 0..2 {
             s.spawn(|| {
                 loop {
+                    if crate::interrupt::interrupted() {
+                        break;
+                    }
                     let Some((d, v)) = queue.lock().unwrap().pop() else {
                         break;
                     };
@@ -525,6 +536,8 @@ pub fn run(opts: &Options) -> anyhow::Result<(Value, bool)> {
             });
         }
     });
+    // Ctrl-C: stop here, before any picture, grid or page is written.
+    crate::interrupt::check()?;
     let results: Vec<JobResult> = results
         .into_inner()
         .unwrap()
