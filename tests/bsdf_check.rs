@@ -1,6 +1,6 @@
 //! `cfsrad check`: the report, its JSON, its exit status.
 
-#[path = "bsdf_common.rs"]
+#[path = "common/bsdf.rs"]
 mod common;
 
 use cfsrad::basis::{self, EPFL_5DEG, EPFL_TREGENZA, KLEMS_FULL};

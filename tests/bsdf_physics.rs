@@ -4,7 +4,7 @@
 //! (room on +y, so the BSDF frame is x = −X, y = +Z, z = +Y) and a sun outside. Without any
 //! reflection, the only light on the floor is the sun through the window.
 
-#[path = "bsdf_common.rs"]
+#[path = "common/bsdf.rs"]
 mod common;
 
 use cfsrad::basis::{self, EPFL_TREGENZA};

@@ -1,6 +1,6 @@
 //! Rebinning between bases: flux conservation, exact nesting cases, clear panes.
 
-#[path = "bsdf_common.rs"]
+#[path = "common/bsdf.rs"]
 mod common;
 
 use cfsrad::basis::{self, Basis, EPFL_5DEG, EPFL_TREGENZA, KLEMS_FULL, KLEMS_HALF};

@@ -1,6 +1,6 @@
 //! The XML reader and writer against upstream Radiance (`checkBSDF`, `wrapBSDF`).
 
-#[path = "bsdf_common.rs"]
+#[path = "common/bsdf.rs"]
 mod common;
 
 use cfsrad::basis::{self, EPFL_5DEG, EPFL_TREGENZA, KLEMS_FULL, KLEMS_HALF, Registry};

@@ -2,7 +2,7 @@
 //! (`x=p`, the default) jumps at patch edges. Both send the same light through.
 #![allow(dead_code)]
 
-#[path = "mkillum_common.rs"]
+#[path = "common/mkillum.rs"]
 mod common;
 
 use cfsrad::basis::{KLEMS_FULL, angles_to_vec, standard};

@@ -2,7 +2,7 @@
 //! clear window with a sun (Klems Full and EPFL bases).
 #![allow(dead_code)]
 
-#[path = "mkillum_common.rs"]
+#[path = "common/mkillum.rs"]
 mod common;
 
 use cfsrad::basis::{self, Basis, EPFL_5DEG, EPFL_TREGENZA, KLEMS_FULL, standard};

@@ -3,7 +3,7 @@
 //! panic, clear messages, upstream's exit codes, nothing half-written.
 #![allow(dead_code)]
 
-#[path = "mkillum_common.rs"]
+#[path = "common/mkillum.rs"]
 mod common;
 
 use cfsrad::basis::{KLEMS_FULL, standard};
