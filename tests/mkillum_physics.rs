@@ -144,6 +144,11 @@ fn sun_case(
 ) -> SunCase {
     let d = tempfile::tempdir().unwrap();
     write_clear(&d.path().join(xml), cols, rows, tau);
+    sun_case_in(d, xml, tau, alt, az, diam, s, extra)
+}
+
+/// `sun_case` for a BSDF file already written to `d/xml`.
+fn sun_case_in(d: tempfile::TempDir, xml: &str, tau: f64, alt: f64, az: f64, diam: f64, s: usize, extra: &str) -> SunCase {
     let sd = sun_dir(alt, az);
     let lsun = 1.0e6;
     let sun = format!(
@@ -257,6 +262,30 @@ fn clear_klems_window_puts_the_sun_on_the_floor() {
             c.floor_flux,
             c.expected
         );
+        check_spot(&c, &k, &k, alt, az);
+    }
+}
+
+/// Our EPFL clear pane rebinned to Klems Full (the route for Klems-only tools) behaves like a
+/// Klems file written directly.
+#[test]
+fn clear_epfl_rebinned_to_klems_puts_the_sun_on_the_floor() {
+    let (t, f, k) = (standard(EPFL_TREGENZA), standard(EPFL_5DEG), standard(KLEMS_FULL));
+    let d = tempfile::tempdir().unwrap();
+    let epfl = d.path().join("epfl.xml");
+    write_clear(&epfl, t, f, 0.8);
+    let mut file = cfsrad::bsdf::read_file(&epfl).unwrap();
+    for c in &mut file.components {
+        c.matrix = cfsrad::bsdf::rebin::rebin(&c.matrix, k.clone(), k.clone());
+    }
+    cfsrad::bsdf::write_file(&d.path().join("rebinned.xml"), &file, &Default::default()).unwrap();
+    for (alt, az) in [(35.0, 40.0), (50.0, -20.0)] {
+        let dd = tempfile::tempdir().unwrap();
+        std::fs::copy(d.path().join("rebinned.xml"), dd.path().join("rebinned.xml")).unwrap();
+        let c = sun_case_in(dd, "rebinned.xml", 0.8, alt, az, 0.533, 16, "");
+        let r = c.floor_flux / c.expected;
+        eprintln!("EPFL clear rebinned to Klems, sun ({alt}, {az}): floor flux ratio {r:.4}, spot centroid {:?}", c.centroid);
+        assert!((r - 1.0).abs() < 0.05, "rebinned Klems, sun ({alt}, {az}): floor flux {} vs {}", c.floor_flux, c.expected);
         check_spot(&c, &k, &k, alt, az);
     }
 }
