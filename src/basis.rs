@@ -4,6 +4,18 @@
 //! `[tmin_k, tmin_{k+1})`; patch k of a band with n patches is *centred* on φ = 360°·k/n;
 //! indices are 0-based, cap first, bands outward. Directions are unit vectors in the BSDF
 //! frame with z ≥ 0 (z = surface normal).
+//!
+//! ```
+//! use cfsrad::basis::{self, EPFL_5DEG, EPFL_TREGENZA, KLEMS_FULL};
+//!
+//! let t = basis::standard(EPFL_TREGENZA);
+//! assert_eq!(t.len(), 145);
+//! assert_eq!(basis::standard(EPFL_5DEG).len(), 1297);
+//! // Normal incidence is the cap, patch 0; projected solid angles add up to π exactly.
+//! assert_eq!(t.patch_of([0.0, 0.0, 1.0]), Some(0));
+//! let sum: f64 = basis::standard(KLEMS_FULL).proj_solid_angles().iter().sum();
+//! assert!((sum - std::f64::consts::PI).abs() < 1e-12);
+//! ```
 
 use std::f64::consts::PI;
 use std::fmt;

@@ -10,6 +10,36 @@
 //!   [`WriteOptions::legacy`].
 //! - [`analysis`]: hemispherical transmittance, energy conservation, negatives, reciprocity.
 //! - [`rebin()`]: exact, flux-conserving change of bases.
+//!
+//! A Lambertian diffuser of transmittance 0.6 (f = τ/π everywhere) in the paper's bases,
+//! written, read back, and rebinned to Klems Full: τ = 0.6 for every incidence throughout.
+//!
+//! ```
+//! use cfsrad::basis::{self, EPFL_5DEG, EPFL_TREGENZA, KLEMS_FULL};
+//! use cfsrad::bsdf::{self, BsdfFile, Component, Direction, Matrix, Wavelength};
+//!
+//! let (cols, rows) = (basis::standard(EPFL_TREGENZA), basis::standard(EPFL_5DEG));
+//! let mut m = Matrix::zeros(cols, rows);
+//! for i in 0..m.ninc() {
+//!     for o in 0..m.nout() {
+//!         m.set(o, i, 0.6 / std::f64::consts::PI);
+//!     }
+//! }
+//! let file = BsdfFile {
+//!     components: vec![Component { direction: Direction::TransmissionFront, wavelength: Wavelength::Visible, matrix: m }],
+//!     ..Default::default()
+//! };
+//! let dir = tempfile::tempdir()?;
+//! let path = dir.path().join("lambert.xml");
+//! bsdf::write_file(&path, &file, &Default::default())?;
+//! let back = bsdf::read_file(&path)?;
+//! let m = &back.components[0].matrix;
+//! assert!((0..m.ninc()).all(|i| (m.hemispherical(i) - 0.6).abs() < 1e-6));
+//! let k = basis::standard(KLEMS_FULL);
+//! let mk = bsdf::rebin(m, k.clone(), k);
+//! assert!((0..mk.ninc()).all(|i| (mk.hemispherical(i) - 0.6).abs() < 1e-6));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod analysis;
 pub mod rebin;

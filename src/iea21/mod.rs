@@ -10,6 +10,27 @@
 //! 5° grid) is not measured. We put zero there: inventing light would be worse than missing
 //! a little, and the report gives the share of the projected hemisphere it covers
 //! (cos²87.5° = 0.19% on the usual grid).
+//!
+//! A synthetic Lambertian set (τ = 0.5, 42 files with `#Isym 4`) converts to f = τ/π in
+//! every cell of the 145 × 1297 matrix:
+//!
+//! ```
+//! use cfsrad::iea21::{self, ConvertOptions, synth::{self, Kind, SynthParams}};
+//!
+//! let dir = tempfile::tempdir()?;
+//! let params = SynthParams { tau: Some(0.5), sym: 4, ..Default::default() };
+//! let files = synth::write_set(Kind::Lambert, &params, dir.path())?;
+//! assert_eq!(files.len(), 42);
+//! let (xml, report) = iea21::convert_files(&files, &ConvertOptions::default())?;
+//! let m = &xml.components[0].matrix;
+//! assert_eq!((m.ninc(), m.nout()), (145, 1297));
+//! assert!((m.get(0, 0) - 0.5 / std::f64::consts::PI).abs() < 1e-9);
+//! // 103 of the 145 incidences come from the 42 measured ones by symmetry; τ from the
+//! // samples and from the matrix agree.
+//! assert_eq!((report.measured, report.derived_count), (42, 103));
+//! assert!(report.max_rel_diff < 1e-6);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod convert;
 pub mod reader;

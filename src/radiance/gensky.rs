@@ -33,7 +33,21 @@ pub enum SkyType {
     Uniform,
 }
 
-/// A gensky run. `hour` is local standard time (decimal hours).
+/// gensky with its options as values; [`Gensky::run`] parses the sun it writes.
+///
+/// ```
+/// use cfsrad::engine::Engine;
+/// use cfsrad::radiance::gensky::{Gensky, Site, SkyType};
+///
+/// let sky = Gensky::new(6, 21, 12.0, Site::LAUSANNE, SkyType::ClearWithSun).run(Engine::ensure()?)?;
+/// // Lausanne, summer solstice, 12:00 CET: the sun about 66° high, a little east of south.
+/// let alt = sky.sun_altitude.unwrap();
+/// assert!((alt - 65.9).abs() < 0.2, "{alt}");
+/// assert!(sky.sun_direction.unwrap()[0] > 0.0); // Radiance: +X east
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
+/// `hour` is local standard time (decimal hours).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gensky {
     pub month: u32,

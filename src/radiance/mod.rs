@@ -1,5 +1,28 @@
 //! Typed wrappers around upstream programs: option structs in, values or files out, and
 //! errors that carry the program, its arguments, its exit status and its stderr.
+//!
+//! A sensor under a uniform sky of radiance L reads π·L (the analytic answer), through a
+//! frozen octree and a persistent rtrace fed binary rays:
+//!
+//! ```
+//! use cfsrad::engine::Engine;
+//! use cfsrad::radiance::{RenderOptions, oconv::Oconv, rtrace::{Ray, Rtrace}};
+//!
+//! let engine = Engine::ensure()?;
+//! let dir = tempfile::tempdir()?;
+//! let oct = dir.path().join("sky.oct");
+//! Oconv::new()
+//!     .text("void glow sky_glow 0 0 4 2 2 2 0\nsky_glow source sky 0 0 4 0 0 1 180\n")
+//!     .build(engine, &oct)?;
+//! let mut rt = Rtrace::new(&oct)
+//!     .irradiance(true)
+//!     .options(RenderOptions { ab: Some(1), ad: Some(2048), aa: Some(0.0), ..Default::default() })
+//!     .spawn(engine)?;
+//! let e = rt.trace(&[Ray::new([0.0, 0.0, 0.0], [0.0, 0.0, 1.0])])?;
+//! assert!((e[0][0] as f64 / (std::f64::consts::PI * 2.0) - 1.0).abs() < 0.02);
+//! rt.finish()?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod gensky;
 pub mod getinfo;
