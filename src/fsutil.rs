@@ -9,6 +9,21 @@ pub fn write_atomic<F>(path: &Path, fill: F) -> io::Result<()>
 where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
 {
+    // A device or a pipe (`-o /dev/null`, `/dev/stdout`, a FIFO) is written in place: renaming
+    // a temporary file over it would replace the device node itself.
+    if let Ok(m) = std::fs::metadata(path)
+        && !m.is_file()
+        && !m.is_dir()
+    {
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display())))?;
+        let mut w = io::BufWriter::with_capacity(1 << 16, &mut f);
+        return fill(&mut w)
+            .and_then(|_| w.flush())
+            .map_err(|e| io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display())));
+    }
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -24,6 +39,10 @@ where
         w.flush()?;
     }
     tmp.as_file().sync_data().ok();
+    // After Ctrl-C nothing new appears: the temporary file is removed when `tmp` drops.
+    if crate::interrupt::interrupted() {
+        return Err(io::Error::new(io::ErrorKind::Interrupted, "interrupted"));
+    }
     // tempfile creates files 0600; an output file should be readable like any other.
     #[cfg(unix)]
     {
@@ -55,5 +74,18 @@ mod tests {
         assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 0);
         write_bytes_atomic(&p, b"whole").unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"whole");
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn devices_are_written_in_place() {
+        // /dev/null stays a device and takes the bytes; /dev/full reports the full disk.
+        write_bytes_atomic(Path::new("/dev/null"), b"gone").unwrap();
+        assert!(!std::fs::metadata("/dev/null").unwrap().is_file());
+        if Path::new("/dev/full").exists() {
+            let e = write_bytes_atomic(Path::new("/dev/full"), &[0u8; 1 << 17]).unwrap_err();
+            assert!(e.to_string().contains("/dev/full"), "{e}");
+            assert!(!std::fs::metadata("/dev/full").unwrap().is_file());
+        }
     }
 }

@@ -17,6 +17,11 @@
 //! [env]
 //! RADIANCE_ROOT = "{tmp}/nowhere"
 //! ```
+//!
+//! More keys: `stdout = [...]` (words standard output must contain), `octree = ["a.rad"]`
+//! (makes `{tmp}/scene.oct` from those files with the engine's oconv first), `created =
+//! [...]` (files the run may add to `{tmp}`: any other new file is a partial output left
+//! behind). Every case runs with `TMPDIR={tmp}/.tmp`, which must be empty afterwards.
 
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -46,6 +51,14 @@ struct Case {
     /// Why the case exists (shown on failure).
     #[serde(default)]
     about: String,
+    #[serde(default)]
+    stdout: Vec<String>,
+    /// Scene files for `{tmp}/scene.oct`.
+    #[serde(default)]
+    octree: Vec<String>,
+    /// Files the run may create in `{tmp}`.
+    #[serde(default)]
+    created: Vec<String>,
 }
 
 fn binary(cmd: &str) -> &'static str {
@@ -67,14 +80,30 @@ fn run_case(path: &Path) -> Result<(), String> {
     let case: Case = toml::from_str(&text).map_err(|e| format!("bad case file: {e}"))?;
     let tmp = tempfile::tempdir().map_err(|e| e.to_string())?;
     let subst = |s: &str| s.replace("{tmp}", &tmp.path().to_string_lossy());
+    let put = |name: &str, bytes: &[u8]| -> Result<(), String> {
+        let p = tmp.path().join(name);
+        std::fs::create_dir_all(p.parent().unwrap()).map_err(|e| e.to_string())?;
+        std::fs::write(p, bytes).map_err(|e| e.to_string())
+    };
     for (name, content) in &case.files {
-        std::fs::write(tmp.path().join(name), content).map_err(|e| e.to_string())?;
+        put(name, content.as_bytes())?;
     }
     for (name, content) in &case.files_hex {
-        std::fs::write(tmp.path().join(name), hex(content)).map_err(|e| e.to_string())?;
+        put(name, &hex(content))?;
     }
+    if !case.octree.is_empty() {
+        let engine = cfsrad::engine::Engine::ensure().map_err(|e| e.to_string())?;
+        let o = engine.command("oconv").args(&case.octree).current_dir(tmp.path()).output().map_err(|e| e.to_string())?;
+        if !o.status.success() {
+            return Err(format!("oconv failed: {}", String::from_utf8_lossy(&o.stderr)));
+        }
+        std::fs::write(tmp.path().join("scene.oct"), &o.stdout).map_err(|e| e.to_string())?;
+    }
+    let before: Vec<String> = names_in(tmp.path());
+    let scratch = tmp.path().join(".tmp");
+    std::fs::create_dir(&scratch).map_err(|e| e.to_string())?;
     let mut c = Command::new(binary(&case.cmd));
-    c.args(case.args.iter().map(|a| subst(a))).current_dir(tmp.path());
+    c.args(case.args.iter().map(|a| subst(a))).current_dir(tmp.path()).env("TMPDIR", &scratch);
     for (k, v) in &case.env {
         c.env(k, subst(v));
     }
@@ -88,7 +117,23 @@ fn run_case(path: &Path) -> Result<(), String> {
     let out = child.wait_with_output().map_err(|e| e.to_string())?;
     let _ = w.join();
     let stderr = String::from_utf8_lossy(&out.stderr);
+    let stdout = String::from_utf8_lossy(&out.stdout);
     let mut problems = Vec::new();
+    for word in &case.stdout {
+        if !stdout.contains(&subst(word)) {
+            problems.push(format!("stdout lacks {word:?}"));
+        }
+    }
+    let left: Vec<String> = names_in(&scratch);
+    if !left.is_empty() {
+        problems.push(format!("temporary files left in TMPDIR: {left:?}"));
+    }
+    let _ = std::fs::remove_dir_all(&scratch);
+    for n in names_in(tmp.path()) {
+        if !before.contains(&n) && !case.created.contains(&n) {
+            problems.push(format!("{n} appeared in the working directory (a partial output?)"));
+        }
+    }
     if out.status.code() != Some(case.exit) {
         problems.push(format!("exit {:?}, expected {}", out.status.code(), case.exit));
     }
@@ -117,6 +162,12 @@ fn run_case(path: &Path) -> Result<(), String> {
     } else {
         Err(format!("{} ({})\n  stderr was: {}", problems.join("; "), case.about, stderr.trim().replace('\n', "\n    ")))
     }
+}
+
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir).map(|r| r.flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect()).unwrap_or_default();
+    v.sort();
+    v
 }
 
 #[test]

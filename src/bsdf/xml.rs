@@ -325,11 +325,17 @@ impl<'a, 'r> Parser<'a, 'r> {
             }
             Tag::DataDefinition => self.saw_data_definition = true,
             Tag::AngleBasis if self.top() == Some(Tag::DataDefinition) => {
+                if self.basis.is_some() {
+                    return Err(self.err(at, "AngleBasis inside another AngleBasis"));
+                }
                 self.basis = Some(PendingBasis { at, ..Default::default() });
             }
             Tag::AngleBasisBlock => {
                 if self.basis.is_none() {
                     return Err(self.err(at, "AngleBasisBlock outside an AngleBasis"));
+                }
+                if self.block.is_some() {
+                    return Err(self.err(at, "AngleBasisBlock inside another AngleBasisBlock"));
                 }
                 self.block = Some(BasisBlock { at, ..Default::default() });
             }
@@ -337,6 +343,9 @@ impl<'a, 'r> Parser<'a, 'r> {
             Tag::WavelengthDataBlock => {
                 if self.wavelength.is_none() {
                     return Err(self.err(at, "WavelengthDataBlock outside a WavelengthData"));
+                }
+                if self.wdb.is_some() {
+                    return Err(self.err(at, "WavelengthDataBlock inside another WavelengthDataBlock"));
                 }
                 self.wdb = Some(PendingBlock {
                     direction: None,
@@ -498,14 +507,21 @@ impl<'a, 'r> Parser<'a, 'r> {
                 }
             }
             Tag::AngleBasisBlock => {
-                let blk = self.block.take().expect("started");
+                let Some(blk) = self.block.take() else {
+                    return Err(self.err(at, "unbalanced AngleBasisBlock"));
+                };
                 if blk.nphis.is_none() || blk.lower.is_none() || blk.upper.is_none() {
                     return Err(self.err(blk.at, "AngleBasisBlock needs nPhis and ThetaBounds (LowerTheta, UpperTheta)"));
                 }
-                self.basis.as_mut().expect("checked at start").blocks.push(blk);
+                let Some(b) = self.basis.as_mut() else {
+                    return Err(self.err(at, "AngleBasisBlock outside an AngleBasis"));
+                };
+                b.blocks.push(blk);
             }
             Tag::AngleBasis if parent == Some(Tag::DataDefinition) => {
-                let pb = self.basis.take().expect("started");
+                let Some(pb) = self.basis.take() else {
+                    return Err(self.err(at, "unbalanced AngleBasis"));
+                };
                 self.finish_basis(pb)?;
             }
             Tag::Wavelength if parent == Some(Tag::WavelengthData) => {
@@ -530,7 +546,9 @@ impl<'a, 'r> Parser<'a, 'r> {
                 if tag == Tag::ColumnAngleBasis { b.cols = Some((t, at)) } else { b.rows = Some((t, at)) }
             }
             Tag::WavelengthDataBlock => {
-                let b = self.wdb.take().expect("started");
+                let Some(b) = self.wdb.take() else {
+                    return Err(self.err(at, "unbalanced WavelengthDataBlock"));
+                };
                 self.finish_block(b)?;
             }
             Tag::WavelengthData => self.wavelength = None,

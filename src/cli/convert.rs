@@ -109,14 +109,16 @@ struct Btdf2Radiance {
 
 /// Entry point of the `btdf2radiance` binary.
 pub fn main_as_btdf2radiance() -> i32 {
+    crate::interrupt::install();
     let cli = Btdf2Radiance::parse();
     match run(cli.args) {
         Ok(c) => c,
+        Err(_) if crate::interrupt::interrupted() => {
+            eprintln!("btdf2radiance: interrupted");
+            130
+        }
         Err(e) => {
-            eprintln!("btdf2radiance: {e}");
-            for cause in e.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
-            }
+            super::print_error("btdf2radiance", &e);
             1
         }
     }

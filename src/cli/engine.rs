@@ -33,7 +33,7 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         }
         Action::Check => {
             let e = Engine::ensure()?;
-            let v = e.version()?;
+            let v = e.checked_version()?;
             println!("{v}");
             let pin = Pin::builtin();
             if *e.source() == Source::Pin && v != pin.version_line {

@@ -56,11 +56,22 @@ pub fn report(r: anyhow::Result<i32>) -> i32 {
             130
         }
         Err(e) => {
-            eprintln!("cfsrad: {e}");
-            for cause in e.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
-            }
+            print_error("cfsrad", &e);
             1
+        }
+    }
+}
+
+/// `PROG: message`, then each cause that the lines before do not already say (a typed
+/// error often shows its source in its own message).
+pub fn print_error(prog: &str, e: &anyhow::Error) {
+    let mut said = e.to_string();
+    eprintln!("{prog}: {said}");
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !said.contains(&c) {
+            eprintln!("  caused by: {c}");
+            said.push_str(&c);
         }
     }
 }

@@ -44,6 +44,8 @@ pub enum EngineError {
     Install(#[from] InstallError),
     #[error("{program} (in {dir}) is missing or cannot run: {what}\nhint: `cfsrad engine install` reinstalls the pinned engine; or set RADIANCE_ROOT")]
     Broken { program: String, dir: PathBuf, what: String },
+    #[error("rtrace in {dir}: {what}\nhint: `cfsrad engine install` installs the pinned Radiance 6.0a; or point RADIANCE_ROOT at Radiance 5.3 or later")]
+    Version { dir: PathBuf, what: String },
 }
 
 impl Engine {
@@ -151,6 +153,29 @@ impl Engine {
             return Err(broken("`rtrace -version` printed nothing".into()));
         }
         Ok(line)
+    }
+}
+
+impl Engine {
+    /// [`Engine::version`], refused unless it reads `RADIANCE X.Y...` with X.Y at least 5.3
+    /// (the oldest release with the matrix BSDF support cfsrad relies on).
+    pub fn checked_version(&self) -> Result<String, EngineError> {
+        let v = self.version()?;
+        let bad = |what: String| EngineError::Version { dir: self.bin.clone(), what };
+        let mut w = v.split_whitespace();
+        let named = w.next() == Some("RADIANCE");
+        let num = w.next().and_then(|s| {
+            let (maj, rest) = s.split_once('.')?;
+            let min: String = rest.chars().take_while(char::is_ascii_digit).collect();
+            Some((maj.parse::<u32>().ok()?, min.parse::<u32>().ok()?))
+        });
+        match (named, num) {
+            (true, Some(n)) if n >= (5, 3) => Ok(v),
+            (true, Some(_)) => Err(bad(format!("`rtrace -version` says '{v}': cfsrad needs Radiance 5.3 or later"))),
+            _ => Err(bad(format!(
+                "`rtrace -version` printed '{v}', which is not a Radiance version line (expected 'RADIANCE 5.3' or later)"
+            ))),
+        }
     }
 }
 

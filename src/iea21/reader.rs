@@ -160,6 +160,12 @@ pub fn parse(bytes: &[u8], name: &str, opts: &ReadOptions) -> Result<MeasuredFil
         line,
         what,
     };
+    if bytes.iter().all(|b| b.is_ascii_whitespace()) {
+        return Err(Error::File {
+            file: name.to_string(),
+            what: "empty file (expected '#theta_1', '#phi_1' header lines and 'φ2 θ2 BTDF' data lines)".into(),
+        });
+    }
     let mut theta1: Option<(f64, usize)> = None;
     let mut phi1: Option<(f64, usize)> = None;
     let mut isym: Option<(u8, usize)> = None;

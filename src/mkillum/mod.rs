@@ -74,6 +74,16 @@ pub struct Summary {
 
 /// Entry point of the `mkillum` binary; returns the exit code.
 pub fn cli_main() -> i32 {
+    crate::interrupt::install();
+    let code = cli_run();
+    if crate::interrupt::interrupted() {
+        eprintln!("mkillum: interrupted");
+        return 130;
+    }
+    code
+}
+
+fn cli_run() -> i32 {
     let argv: Vec<String> = std::env::args().skip(1).collect();
     let engine = match Engine::ensure() {
         Ok(e) => e,
@@ -93,6 +103,8 @@ pub fn cli_main() -> i32 {
     };
     match run(&args) {
         Ok(s) => s.exit_code,
+        // The error is the killed child's: say "interrupted" only (cli_main).
+        Err(_) if crate::interrupt::interrupted() => 1,
         Err(e) => {
             eprintln!("mkillum: fatal - {e}");
             1
@@ -238,12 +250,19 @@ impl<'a> Mkillum<'a> {
 
     fn process(&mut self, inputs: &[(String, String)]) -> Result<(), Error> {
         let run_cmd = |cmd: &str| -> Result<String, String> {
-            let o = std::process::Command::new("sh")
+            let child = std::process::Command::new("sh")
                 .env("PATH", path_with_engine(self.engine))
                 .env("RAYPATH", upstream::raypath(self.engine))
                 .arg("-c")
                 .arg(cmd)
-                .output()
+                .stdin(std::process::Stdio::null())
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .map_err(|e| format!("cannot run command '{cmd}': {e}"))?;
+            let _guard = crate::interrupt::ChildGuard::new(child.id());
+            let o = child
+                .wait_with_output()
                 .map_err(|e| format!("cannot run command '{cmd}': {e}"))?;
             if !o.status.success() {
                 return Err(format!(
@@ -517,8 +536,24 @@ impl<'a> Mkillum<'a> {
         self.staged.clear();
     }
 
+    /// Writes the staged files and the scene text; on a failure (a full disk, Ctrl-C) the
+    /// files this run already wrote are removed again, so that no partial set remains.
     fn commit(&mut self) -> Result<(), Error> {
-        for (dest, s) in std::mem::take(&mut self.staged) {
+        let mut written: Vec<PathBuf> = Vec::new();
+        let r = self.commit_into(&mut written);
+        if r.is_err() {
+            for p in &written {
+                let _ = std::fs::remove_file(p);
+            }
+            self.discard();
+        }
+        r
+    }
+
+    fn commit_into(&mut self, written: &mut Vec<PathBuf>) -> Result<(), Error> {
+        crate::interrupt::check().map_err(|e| Error::Upstream(e.to_string()))?;
+        while !self.staged.is_empty() {
+            let (dest, s) = self.staged.remove(0);
             match s {
                 Staged::Text(t) => {
                     crate::fsutil::write_bytes_atomic(&dest, t.as_bytes()).map_err(|source| {
@@ -528,11 +563,15 @@ impl<'a> Mkillum<'a> {
                         }
                     })?
                 }
-                Staged::Move(t) => std::fs::rename(&t, &dest).map_err(|source| Error::Io {
-                    path: dest.clone(),
-                    source,
+                Staged::Move(t) => std::fs::rename(&t, &dest).map_err(|source| {
+                    let _ = std::fs::remove_file(&t);
+                    Error::Io {
+                        path: dest.clone(),
+                        source,
+                    }
                 })?,
             }
+            written.push(dest);
         }
         let mut stdout_text = None;
         for (dest, text) in std::mem::take(&mut self.outputs) {
@@ -545,7 +584,8 @@ impl<'a> Mkillum<'a> {
                             path: p.clone(),
                             source,
                         }
-                    })?
+                    })?;
+                    written.push(p);
                 }
             }
         }

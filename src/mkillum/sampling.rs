@@ -140,6 +140,7 @@ fn rcontrib(
     let mut child = c
         .spawn()
         .map_err(|e| Error::Upstream(format!("cannot start rcontrib: {e}")))?;
+    let _guard = crate::interrupt::ChildGuard::new(child.id());
     let mut input = String::new();
     for (o, d) in rays {
         input.push_str(&format!(
@@ -334,11 +335,18 @@ pub fn incoming(
     }
     let mut e = e_src.clone();
     if samples > 0 {
-        let mut proc = Rtrace::new(&ctx.args.octree)
-            .options(rtrace_options(ctx.args, &extra))
-            .nproc(ctx.args.nproc)
-            .search(".")
-            .spawn(ctx.engine)?;
+        // `-n N`: N rtrace processes of our own, each given a fixed share of every batch.
+        // (rtrace's own `-n` hands rays to whichever worker is free, and each worker counts
+        // its own samples for -u- correlated sampling, so its ambient values changed from
+        // run to run; a fixed share makes a run with the same N reproducible.)
+        let mut procs = (0..ctx.args.nproc.max(1))
+            .map(|_| {
+                Rtrace::new(&ctx.args.octree)
+                    .options(rtrace_options(ctx.args, &extra))
+                    .search(".")
+                    .spawn(ctx.engine)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         let omega = cols.proj_solid_angles();
         let batch_cols = (65_536 / samples).max(1);
         let mut i0 = 0;
@@ -360,7 +368,7 @@ pub fn incoming(
                     rays.push(Ray::new(p, scale(frame.to_world(w), -1.0)));
                 }
             }
-            let vals = proc.trace(&rays)?;
+            let vals = trace_shared(&mut procs, &rays)?;
             for (k, i) in (i0..i1).enumerate() {
                 let mut sum = [0.0; 3];
                 for v in &vals[k * samples..(k + 1) * samples] {
@@ -374,7 +382,9 @@ pub fn incoming(
             }
             i0 = i1;
         }
-        proc.finish()?;
+        for p in procs {
+            p.finish()?;
+        }
     }
     if e.iter().flatten().any(|v| !v.is_finite()) {
         return Err(Error::Upstream(
@@ -386,6 +396,34 @@ pub fn incoming(
         e_sources: e_src,
         sources,
     })
+}
+
+/// Traces `rays` on several processes at once, process k taking the k-th contiguous share,
+/// and returns the values in ray order.
+fn trace_shared(
+    procs: &mut [crate::radiance::rtrace::RtraceProcess],
+    rays: &[Ray],
+) -> Result<Vec<[f32; 3]>, Error> {
+    if procs.len() == 1 {
+        return Ok(procs[0].trace(rays)?);
+    }
+    let share = rays.len().div_ceil(procs.len()).max(1);
+    let results: Vec<Result<Vec<[f32; 3]>, crate::radiance::Error>> = std::thread::scope(|s| {
+        let handles: Vec<_> = procs
+            .iter_mut()
+            .zip(rays.chunks(share).chain(std::iter::repeat(&[][..])))
+            .map(|(p, chunk)| s.spawn(move || p.trace(chunk)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|_| Err(crate::radiance::Error::Protocol { program: "rtrace".into(), what: "tracing thread panicked".into() })))
+            .collect()
+    });
+    let mut out = Vec::with_capacity(rays.len());
+    for r in results {
+        out.extend(r?);
+    }
+    Ok(out)
 }
 
 /// The propagation direction (BSDF frame) of each modifier's light when it comes from one

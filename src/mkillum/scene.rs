@@ -102,14 +102,15 @@ pub fn read(text: &str, name: &str, run: &CommandRunner, out: &mut Vec<Item>) ->
             })
         };
         let ns = count(&mut r, "string")?;
-        let mut sargs = Vec::with_capacity(ns);
+        // The count is the file's word: allocate as arguments arrive, not all up front.
+        let mut sargs = Vec::with_capacity(ns.min(64));
         for k in 0..ns {
             sargs.push(r.word().ok_or_else(|| {
                 bad(format!("{what}: string argument {} of {ns} missing", k + 1))
             })?);
         }
         let ni = count(&mut r, "integer")?;
-        let mut iargs = Vec::with_capacity(ni);
+        let mut iargs = Vec::with_capacity(ni.min(64));
         for k in 0..ni {
             let w = r.word().ok_or_else(|| {
                 bad(format!(
@@ -123,7 +124,7 @@ pub fn read(text: &str, name: &str, run: &CommandRunner, out: &mut Vec<Item>) ->
             iargs.push(w);
         }
         let nr = count(&mut r, "real")?;
-        let mut rargs = Vec::with_capacity(nr);
+        let mut rargs = Vec::with_capacity(nr.min(4096));
         for k in 0..nr {
             let w = r
                 .word()

@@ -48,6 +48,7 @@ pub fn run_whole(engine: &Engine, argv: &[String], stdin: Option<&[u8]>) -> Resu
             engine.program("mkillum").display()
         ))
     })?;
+    let _guard = crate::interrupt::ChildGuard::new(child.id());
     if let Some(data) = stdin {
         let mut pipe = child.stdin.take().expect("piped stdin");
         let data = data.to_vec();
@@ -112,6 +113,7 @@ pub fn delegate(
     let mut child = c
         .spawn()
         .map_err(|e| Error::Upstream(format!("cannot start mkillum: {e}")))?;
+    let _guard = crate::interrupt::ChildGuard::new(child.id());
     let mut pipe = child.stdin.take().expect("piped stdin");
     let w = std::thread::spawn(move || {
         let _ = pipe.write_all(input.as_bytes());

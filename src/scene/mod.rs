@@ -844,9 +844,15 @@ fn run_mkillum(
     c.env("RAYPATH", engine.raypath(&[]));
     c.args(ro.to_args()).arg(octree).current_dir(cwd);
     let f = std::fs::File::open(input).map_err(|e| format!("{}: {e}", input.display()))?;
-    c.stdin(f);
-    let out = c
-        .output()
+    c.stdin(f)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    let child = c
+        .spawn()
+        .map_err(|e| format!("cannot run {}: {e}", prog.display()))?;
+    let _guard = crate::interrupt::ChildGuard::new(child.id());
+    let out = child
+        .wait_with_output()
         .map_err(|e| format!("cannot run {}: {e}", prog.display()))?;
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     if !out.status.success() {
