@@ -132,12 +132,16 @@ impl Engine {
         let mut c = Command::new(self.program(name));
         c.env("RAYPATH", self.raypath(extra));
         // Engine programs start each other (`!gensky` in a scene, mkillum's rtrace), by name.
+        c.env("PATH", self.search_path());
+        c
+    }
+
+    /// `PATH` with the engine's `bin/` first: for engine programs and for shell commands
+    /// that call them (`!genbox ...` lines of a scene).
+    pub fn search_path(&self) -> std::ffi::OsString {
         let mut dirs = vec![self.bin.clone()];
         dirs.extend(std::env::var_os("PATH").iter().flat_map(std::env::split_paths));
-        if let Ok(p) = std::env::join_paths(dirs) {
-            c.env("PATH", p);
-        }
-        c
+        std::env::join_paths(dirs).unwrap_or_default()
     }
 
     /// The first line `rtrace -version` prints, e.g. `RADIANCE 6.0a`.

@@ -251,7 +251,7 @@ impl<'a> Mkillum<'a> {
     fn process(&mut self, inputs: &[(String, String)]) -> Result<(), Error> {
         let run_cmd = |cmd: &str| -> Result<String, String> {
             let child = std::process::Command::new("sh")
-                .env("PATH", path_with_engine(self.engine))
+                .env("PATH", self.engine.search_path())
                 .env("RAYPATH", upstream::raypath(self.engine))
                 .arg("-c")
                 .arg(cmd)
@@ -602,10 +602,3 @@ impl<'a> Mkillum<'a> {
     }
 }
 
-fn path_with_engine(engine: &Engine) -> std::ffi::OsString {
-    let mut dirs = vec![engine.bin_dir().to_path_buf()];
-    if let Some(p) = std::env::var_os("PATH") {
-        dirs.extend(std::env::split_paths(&p));
-    }
-    std::env::join_paths(dirs).unwrap_or_default()
-}

@@ -785,16 +785,6 @@ impl Scene {
     }
 }
 
-/// PATH with the engine's programs first, so that `!genbox ...` lines in scene text run the
-/// engine's generators (radiance::Run sets only RAYPATH).
-fn engine_path(engine: &Engine) -> std::ffi::OsString {
-    let mut dirs = vec![engine.bin_dir().to_path_buf()];
-    if let Some(p) = std::env::var_os("PATH") {
-        dirs.extend(std::env::split_paths(&p));
-    }
-    std::env::join_paths(dirs).unwrap_or_default()
-}
-
 /// `oconv -f files... > out`, run in `dir`, with the engine on PATH and `search` on RAYPATH.
 fn oconv(
     engine: &Engine,
@@ -805,8 +795,7 @@ fn oconv(
 ) -> Result<(), Error> {
     let extra: Vec<&Path> = search.iter().map(PathBuf::as_path).collect();
     let mut c = engine.command_with("oconv", &extra);
-    c.env("PATH", engine_path(engine))
-        .current_dir(dir)
+    c.current_dir(dir)
         .arg("-f")
         .args(files);
     let o = c.output().map_err(|source| radiance::Error::Spawn {
