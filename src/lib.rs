@@ -4,6 +4,7 @@
 //! angle bases, BSDF matrices, the IEA 21 converter, the BSDF mode of mkillum — is here.
 
 pub mod basis;
+pub mod bench;
 pub mod bsdf;
 pub mod cli;
 pub mod engine;

@@ -547,7 +547,7 @@ fn srgb8(v: f64) -> u8 {
     (s * 255.0 + 0.5) as u8
 }
 
-fn save_png(path: &Path, img: &image::RgbImage) -> Result<(), Error> {
+pub(crate) fn save_png(path: &Path, img: &image::RgbImage) -> Result<(), Error> {
     let mut buf = Vec::new();
     img.write_to(&mut io::Cursor::new(&mut buf), image::ImageFormat::Png)
         .map_err(|e| Error::Io {
@@ -696,7 +696,7 @@ impl FalseColor {
     }
 }
 
-fn font() -> Result<(), Error> {
+pub(crate) fn font() -> Result<(), Error> {
     use std::sync::OnceLock;
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     let r = FONT.get_or_init(|| {

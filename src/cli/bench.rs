@@ -1,6 +1,8 @@
 //! `cfsrad bench ...`: measurements that report ratios against a baseline from the same run.
 
+use crate::bench::Part;
 use crate::engine::Engine;
+use std::path::PathBuf;
 use crate::radiance::oconv::Oconv;
 use crate::radiance::rtrace::{Ray, Rtrace};
 use crate::radiance::RenderOptions;
@@ -8,13 +10,37 @@ use std::process::Stdio;
 use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct Args {
     #[command(subcommand)]
-    pub what: What,
+    pub what: Option<What>,
+    /// With no subcommand: the study (same as `cfsrad bench study`).
+    #[command(flatten)]
+    pub study: StudyArgs,
+}
+
+/// `cfsrad bench [study] [--quick] [--out DIR] [--only PART ...]`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct StudyArgs {
+    /// Small grids, low settings, fewer methods: a few minutes (CI).
+    #[arg(long)]
+    pub quick: bool,
+    /// Output directory (results.json, pareto.svg/png, report.html, study.json).
+    #[arg(long, default_value = "cfsrad-bench")]
+    pub out: PathBuf,
+    /// Run only these parts (repeatable; default all).
+    #[arg(long, value_enum)]
+    pub only: Vec<Part>,
+    /// No progress bars.
+    #[arg(long)]
+    pub no_progress: bool,
 }
 
 #[derive(clap::Subcommand, Debug)]
 pub enum What {
+    /// Speed against accuracy on the demo office and a simpler scene, the stability
+    /// studies and `auto` (the default).
+    Study(StudyArgs),
     /// Rays per second through the persistent rtrace wrapper against piping the same rays
     /// through upstream rtrace directly.
     Rtrace {
@@ -39,7 +65,9 @@ pub enum What {
 
 pub fn run(args: Args) -> anyhow::Result<i32> {
     match args.what {
-        What::Rtrace { rays, batch, repeat, ab, ad } => bench_rtrace(rays, batch.max(1), repeat.max(1), ab, ad),
+        Some(What::Rtrace { rays, batch, repeat, ab, ad }) => bench_rtrace(rays, batch.max(1), repeat.max(1), ab, ad),
+        Some(What::Study(a)) => study(a),
+        None => study(args.study),
     }
 }
 
@@ -117,5 +145,27 @@ fn bench_rtrace(nrays: usize, batch: usize, repeat: usize, ab: u32, ad: u32) -> 
     println!("upstream rtrace, rays piped in:   {:>10.0} rays/s ({best_direct:.3} s)", rd);
     println!("persistent wrapper, batched:   {:>10.0} rays/s ({best_wrapper:.3} s)", rw);
     println!("ratio wrapper/direct: {:.3}", rw / rd);
+    Ok(0)
+}
+
+fn study(a: StudyArgs) -> anyhow::Result<i32> {
+    let mut command = String::from("cfsrad bench");
+    if a.quick {
+        command += " --quick";
+    }
+    for p in &a.only {
+        command += &format!(" --only {}", p.name());
+    }
+    command += &format!(" --out {}", a.out.display());
+    let opts = crate::bench::Options {
+        config: if a.quick { crate::bench::Config::quick() } else { crate::bench::Config::full() },
+        out: a.out.clone(),
+        parts: if a.only.is_empty() { crate::bench::ALL_PARTS.to_vec() } else { a.only.clone() },
+        progress: !a.no_progress && std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        command,
+    };
+    let s = crate::bench::run(&opts)?;
+    print!("{}", crate::bench::summary_text(&s));
+    println!("report: {}", a.out.join("report.html").display());
     Ok(0)
 }

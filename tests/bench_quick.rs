@@ -1,0 +1,94 @@
+//! `cfsrad bench` through the library with settings smaller than --quick (debug builds):
+//! the rows are complete and finite, the reference's own noise is below the tolerance it is
+//! used for, the charts exist and are not blank, auto meets its target within its stated
+//! noise, and the stability studies find what the physics says (patch-constant jumps that
+//! x=i removes, the unmeasured band at grazing).
+
+use cfsrad::bench::{self, Config, Options, Part};
+use serde_json::Value;
+
+fn not_blank(p: &std::path::Path) {
+    let img = image::open(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())).to_rgb8();
+    let n = (img.width() * img.height()) as usize;
+    let white = img.pixels().filter(|q| q.0.iter().all(|&c| c > 245)).count();
+    let coloured = img.pixels().filter(|q| q.0[0].abs_diff(q.0[1]) > 40 || q.0[1].abs_diff(q.0[2]) > 40).count();
+    assert!(white < n * 97 / 100, "{}: {white} of {n} pixels white", p.display());
+    assert!(coloured > 200, "{}: only {coloured} coloured pixels (no series drawn?)", p.display());
+}
+
+#[test]
+fn tiny_study_is_complete_and_auto_meets_its_target() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("bench");
+    let opts = Options {
+        config: Config::tiny(),
+        out: out.clone(),
+        parts: vec![Part::Office, Part::Sweep, Part::Grazing, Part::Smear],
+        progress: false,
+        command: "test".into(),
+    };
+    let s = bench::run(&opts).unwrap_or_else(|e| panic!("bench failed: {e:#}"));
+
+    // results.json: one row per method and setting, every number finite
+    let rows: Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let rows = rows.as_array().expect("an array");
+    let office = &s.scenes[0];
+    let cfg = Config::tiny();
+    let expected = cfg.bsdf_ads.len() + cfg.mk_methods.len() * cfg.mk_ladder.len() + cfg.workaround_ladder.len() + cfg.targets.len();
+    assert_eq!(rows.len(), expected, "{rows:?}");
+    for r in rows {
+        for k in ["wall_s", "cpu_s", "rmse_rel", "mean_rel_err", "mean_lux"] {
+            let v = r[k].as_f64().unwrap_or_else(|| panic!("{k} not a number in {r}"));
+            assert!(v.is_finite(), "{k} = {v} in {r}");
+        }
+        assert!(r["wall_s"].as_f64().unwrap() > 0.0 && r["cpu_s"].as_f64().unwrap() > 0.0, "{r}");
+        assert!(r["method"].is_string() && r["setting"].is_string());
+    }
+    assert!(rows.iter().any(|r| r["pareto"] == Value::Bool(true)));
+
+    // The reference's noise is below the tolerance auto is held to.
+    let target = cfg.targets[0];
+    assert!(office.reference.noise_of_mean < target, "reference noise {}", office.reference.noise_of_mean);
+    // auto: within its target plus its stated noise
+    let auto_row = office.rows.iter().find(|r| r.method == "auto").expect("an auto row");
+    let dec = &office.auto[0];
+    assert!(
+        auto_row.rmse_rel <= target + dec.stated_noise,
+        "auto missed: {} > {} + {}",
+        auto_row.rmse_rel,
+        target,
+        dec.stated_noise
+    );
+    // the BSDF material converges: more divisions, less error
+    let b: Vec<f64> = office.rows.iter().filter(|r| r.method == "bsdf-material").map(|r| r.rmse_rel).collect();
+    assert!(b[b.len() - 1] < b[0], "{b:?}");
+
+    for f in ["pareto.svg", "pareto.png", "report.html", "study.json", "sweep.png"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    not_blank(&out.join("pareto.png"));
+    let svg = std::fs::read_to_string(out.join("pareto.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.matches("<circle").count() >= rows.len(), "svg without points");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("ratio against the BSDF material") && html.contains("cfsrad bench --quick --only sweep"));
+
+    // Stability: crossing a Klems patch boundary makes the ceiling light jump (the whole
+    // redirected lobe changes column); x=i makes it move smoothly.
+    let pc = s.sweep.iter().find(|w| w.method == "mkillum-klems").unwrap();
+    let xi = s.sweep.iter().find(|w| w.method == "mkillum-klems-xi").unwrap();
+    assert_eq!(pc.steps_without_explicit_sun + xi.steps_without_explicit_sun, 0);
+    assert!(xi.ceiling_max_jump_rel < 0.5 * pc.ceiling_max_jump_rel, "{} vs {}", xi.ceiling_max_jump_rel, pc.ceiling_max_jump_rel);
+    // Grazing: the data miss 87.5°–90°, which only the 5° basis resolves (almost no light
+    // toward the sensor at 87.6°); away from grazing every basis agrees with the analytic
+    // Lambertian window.
+    let g = |m: &str| s.grazing.iter().find(|r| r.method == m).unwrap();
+    assert!(g("mkillum-epfl").ratio[0] < 0.5, "{:?}", g("mkillum-epfl").ratio);
+    for m in ["mkillum-klems", "mkillum-tregenza", "mkillum-epfl"] {
+        for r in &g(m).ratio[2..] {
+            assert!((r - 1.0).abs() < 0.03, "{m}: {:?}", g(m).ratio);
+        }
+    }
+    // Smear: a 0.5° clear pane keeps under half its flux within 5° of where it belongs in
+    // every basis (the 145 incidences are 10°–12° apart).
+    assert!(s.smear.iter().filter(|r| r.sigma_deg == 0.5).all(|r| r.within_5deg < 0.6 && r.analytic_within_5deg > 0.99));
+}
