@@ -13,7 +13,6 @@ use crate::radiance::rtrace::{Ray, Rtrace};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::io::Write;
 use std::path::Path;
 use std::process::Stdio;
 
@@ -137,7 +136,7 @@ fn rcontrib(
     c.stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
-    let mut child = c
+    let child = c
         .spawn()
         .map_err(|e| Error::Upstream(format!("cannot start rcontrib: {e}")))?;
     let _guard = crate::interrupt::ChildGuard::new(child.id());
@@ -148,14 +147,8 @@ fn rcontrib(
             o[0], o[1], o[2], d[0], d[1], d[2]
         ));
     }
-    let mut pipe = child.stdin.take().expect("piped");
-    let w = std::thread::spawn(move || {
-        let _ = pipe.write_all(input.as_bytes());
-    });
-    let out = child
-        .wait_with_output()
+    let out = crate::radiance::feed_and_wait(child, input.into_bytes())
         .map_err(|e| Error::Upstream(e.to_string()))?;
-    let _ = w.join();
     if !out.status.success() {
         return Err(Error::Upstream(format!(
             "rcontrib failed: {}",

@@ -110,18 +110,12 @@ pub fn delegate(
     c.stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
-    let mut child = c
+    let child = c
         .spawn()
         .map_err(|e| Error::Upstream(format!("cannot start mkillum: {e}")))?;
     let _guard = crate::interrupt::ChildGuard::new(child.id());
-    let mut pipe = child.stdin.take().expect("piped stdin");
-    let w = std::thread::spawn(move || {
-        let _ = pipe.write_all(input.as_bytes());
-    });
-    let out = child
-        .wait_with_output()
+    let out = crate::radiance::feed_and_wait(child, input.into_bytes())
         .map_err(|e| Error::Upstream(e.to_string()))?;
-    let _ = w.join();
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     if !out.status.success() {
         return Err(Error::Upstream(format!(

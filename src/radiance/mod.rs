@@ -130,27 +130,35 @@ impl<'a> Run<'a> {
     pub fn output(&self, stdin: Option<&[u8]>) -> Result<Output, Error> {
         let mut c = self.command();
         c.stdin(if stdin.is_some() { Stdio::piped() } else { Stdio::null() }).stdout(Stdio::piped()).stderr(Stdio::piped());
-        let mut child = c.spawn().map_err(|source| Error::Spawn { program: self.program.clone(), source })?;
+        let child = c.spawn().map_err(|source| Error::Spawn { program: self.program.clone(), source })?;
         let _guard = crate::interrupt::ChildGuard::new(child.id());
-        let writer = stdin.map(|data| {
-            let mut pipe = child.stdin.take().expect("piped stdin");
-            let data = data.to_vec();
-            // A separate thread, so a program that writes a lot before reading all its input
-            // cannot deadlock against us.
-            std::thread::spawn(move || {
-                let _ = pipe.write_all(&data);
-            })
-        });
-        let out = child.wait_with_output().map_err(|source| Error::Spawn { program: self.program.clone(), source })?;
-        if let Some(w) = writer {
-            let _ = w.join();
+        let out = match stdin {
+            Some(data) => feed_and_wait(child, data.to_vec()),
+            None => child.wait_with_output(),
         }
+        .map_err(|source| Error::Spawn { program: self.program.clone(), source })?;
         let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
         if !out.status.success() {
             return Err(self.failed(describe_status(out.status), stderr));
         }
         Ok(Output { stdout: out.stdout, stderr })
     }
+}
+
+/// Writes `input` to the child's piped stdin from a separate thread while collecting its
+/// output, so that a program that writes a lot before reading all its input cannot deadlock
+/// against us; then waits for it.
+pub fn feed_and_wait(mut child: std::process::Child, input: Vec<u8>) -> std::io::Result<std::process::Output> {
+    let writer = child.stdin.take().map(|mut pipe| {
+        std::thread::spawn(move || {
+            let _ = pipe.write_all(&input);
+        })
+    });
+    let out = child.wait_with_output();
+    if let Some(w) = writer {
+        let _ = w.join();
+    }
+    out
 }
 
 /// "exit status 1", or "killed by signal 9".
