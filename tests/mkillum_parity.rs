@@ -120,8 +120,9 @@ fn compare(
         String::from_utf8_lossy(&up.stderr),
         "{case}: messages differ"
     );
+    let nproc = args.iter().any(|a| a == "-n");
     assert!(
-        me.stdout == up.stdout,
+        same(&me.stdout, &up.stdout, nproc),
         "{case}: output differs:\n--- upstream\n{}\n--- ours\n{}",
         String::from_utf8_lossy(&up.stdout),
         String::from_utf8_lossy(&me.stdout)
@@ -133,9 +134,31 @@ fn compare(
         "{case}: different files"
     );
     for (k, v) in &fu {
-        assert!(fc[k] == *v, "{case}: {k} differs");
+        assert!(same(&fc[k], v, nproc), "{case}: {k} differs");
     }
     (up, fu)
+}
+
+/// Byte for byte; with `-n N` (N > 1), upstream mkillum sums the values as its processes
+/// return them, so the last digits depend on timing even between two upstream runs (seen in
+/// CI: 112.088516 against 112.088509): then the same words, numbers within 1e-6 relative.
+fn same(a: &[u8], b: &[u8], nproc: bool) -> bool {
+    if a == b {
+        return true;
+    }
+    if !nproc {
+        return false;
+    }
+    let (a, b) = (String::from_utf8_lossy(a), String::from_utf8_lossy(b));
+    let (wa, wb): (Vec<&str>, Vec<&str>) = (a.split_whitespace().collect(), b.split_whitespace().collect());
+    wa.len() == wb.len()
+        && wa.iter().zip(&wb).all(|(x, y)| {
+            x == y
+                || match (x.parse::<f64>(), y.parse::<f64>()) {
+                    (Ok(p), Ok(q)) => (p - q).abs() <= 1e-6 * p.abs().max(q.abs()),
+                    _ => false,
+                }
+        })
 }
 
 #[test]
@@ -184,6 +207,10 @@ fn glass_trans2_transfunc_include_exclude_none() {
     );
 }
 
+/// `-n 2`: upstream mkillum hands rays to whichever rtrace process is free, so any random
+/// step of the direct calculation (source subdivision, jitter, statistical source tests)
+/// makes two upstream runs differ under load (seen in CI). The case's args turn those off
+/// (`-ds 0 -dj 0 -dt 0 -dc 1`, no ambient), so the values cannot depend on the assignment.
 #[test]
 fn two_processes_and_input_files() {
     compare("nproc", &[], false);
