@@ -240,6 +240,8 @@ pub struct Decision {
     /// Share of the light entering the room that passes the CFS (estimate).
     pub cfs_share: f64,
     pub skipped: bool,
+    /// The target is below what mkillum reached in the same run: the BSDF material instead.
+    pub bsdf_material: bool,
     pub rule: String,
 }
 
@@ -310,6 +312,7 @@ pub fn decide(
             sun,
             cfs_share: share,
             skipped: true,
+            bsdf_material: false,
             rule,
         };
     }
@@ -349,6 +352,7 @@ pub fn decide(
         sun,
         cfs_share: share,
         skipped: false,
+        bsdf_material: false,
         rule,
     }
 }

@@ -585,6 +585,8 @@ fn run_scene(
     pr.done();
 
     let mut rows: Vec<Row> = Vec::new();
+    // The best error any mkillum setting reaches in this run (auto's fall-back, below).
+    let mk_floor = std::cell::Cell::new(f64::INFINITY);
     let mut push_row = |method: &Method, st: &Setting, prep: &methods::Prepared, grid_cost: Cost, e: &[f64], extra: Cost, render: Option<(f64, Cost)>, target: Option<f64>| {
         let (basis, interp) = match method {
             Method::Mkillum { basis, interp } => (Some(methods::basis_key(*basis).to_string()), *interp),
@@ -592,6 +594,12 @@ fn run_scene(
             Method::Closed => (None, false),
         };
         let total = prep.cost + grid_cost + extra;
+        if target.is_none() && matches!(method, Method::Mkillum { .. }) {
+            let err = metrics::rmse_rel(e, &values);
+            if err.is_finite() {
+                mk_floor.set(mk_floor.get().min(err));
+            }
+        }
         rows.push(Row {
             scene: key.into(),
             method: if target.is_some() { "auto".into() } else { method.key() },
@@ -673,13 +681,27 @@ fn run_scene(
                 Ok(auto::decide(target, epfl, &inc2, &spec.upper, &glass, &grid, noise_per_run, cfg.ref_ad, noise_of_mean))
             })?;
             let _ = inc;
+            let mut d = d;
+            // Below the best error any mkillum setting of this run reached, no basis or s can
+            // meet the target: fall back to the BSDF material.
+            let mk_floor = mk_floor.get();
+            if !d.skipped && mk_floor.is_finite() && target < mk_floor {
+                d.basis = Some("bsdf-material".into());
+                d.output_basis = None;
+                d.bsdf_material = true;
+                d.rule.push_str(&format!(
+                    "; target below the best error of mkillum in this run ({:.1} %): the BSDF material",
+                    100.0 * mk_floor
+                ));
+            }
             let method = match d.output_basis {
                 Some(b) => Method::Mkillum { basis: b, interp: false },
+                None if d.bsdf_material => Method::BsdfMaterial,
                 None => Method::Closed,
             };
-            let mut d = d;
             let dir = sdir.join(format!("auto_{}", (target * 1000.0) as u32));
-            let prep = methods::prepare(ctx, spec, &method, (!d.skipped).then_some(d.samples), &dir)?;
+            let samples = (!d.skipped && !d.bsdf_material).then_some(d.samples);
+            let prep = methods::prepare(ctx, spec, &method, samples, &dir)?;
             // -ad from a pilot: two runs of this scene at -ad 256 with different random
             // streams give its own noise there; noise ∝ 1/√ad.
             let (ad, pc) = metrics::measure(|| -> anyhow::Result<u32> {
@@ -695,7 +717,7 @@ fn run_scene(
                 Ok(ad)
             })?;
             d.set_ad(ad, noise_of_mean);
-            let st = Setting { samples: (!d.skipped).then_some(d.samples), ad };
+            let st = Setting { samples, ad };
             let o = methods::grid_options(prep.ab, st.ad);
             let (e, gc) = metrics::measure(|| methods::illuminance(engine, &prep.built, &grid, &o, 3))?;
             push_row(&method, &st, &prep, gc, &e, ac + pc, None, Some(target));
