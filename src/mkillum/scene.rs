@@ -37,6 +37,13 @@ pub type CommandRunner<'a> = dyn Fn(&str) -> Result<String, String> + 'a;
 /// Reads scene text. `name` is how messages name the source (upstream says
 /// "(standard input)" for stdin).
 pub fn read(text: &str, name: &str, run: &CommandRunner, out: &mut Vec<Item>) -> Result<(), Error> {
+    read_nested(text, name, run, out, 0)
+}
+
+/// `!command` output that runs `!command` again would recurse without end.
+const MAX_COMMAND_DEPTH: usize = 16;
+
+fn read_nested(text: &str, name: &str, run: &CommandRunner, out: &mut Vec<Item>, depth: usize) -> Result<(), Error> {
     let mut r = Reader {
         text: text.as_bytes(),
         pos: 0,
@@ -69,11 +76,17 @@ pub fn read(text: &str, name: &str, run: &CommandRunner, out: &mut Vec<Item>) ->
                 cmd.push_str(&r.rest_of_line());
             }
             let cmd = cmd[1..].trim().to_string();
+            if depth >= MAX_COMMAND_DEPTH {
+                return Err(Error::Input {
+                    origin: format!("{name}, line {line}"),
+                    what: format!("'!{cmd}': commands nested more than {MAX_COMMAND_DEPTH} deep (does its output run itself?)"),
+                });
+            }
             let text = run(&cmd).map_err(|what| Error::Input {
                 origin: format!("{name}, line {line}"),
                 what,
             })?;
-            read(&text, &format!("command '{cmd}'"), run, out)?;
+            read_nested(&text, &format!("command '{cmd}'"), run, out, depth + 1)?;
             continue;
         }
         let origin = format!("{name}, line {line}");
