@@ -113,29 +113,24 @@ pub fn incoming(engine: &Engine, sky_text: &str, scratch: &std::path::Path) -> a
 /// 24 × 8 elements; the room is an empty box, so every element sees every sensor.
 pub fn direct_gains(m: &Matrix, w: &Window, grid: &Grid) -> Vec<Vec<f64>> {
     let frame = window_frame();
-    let (nx, nz) = (24, 8);
-    let (dx, dz) = ((w.x1 - w.x0) / nx as f64, (w.z1 - w.z0) / nz as f64);
-    let da = dx * dz;
+    let (elements, da) = w.elements(24, 8);
     let ninc = m.ninc();
     grid.points()
         .iter()
         .map(|p| {
             let mut rows: Vec<(usize, f64)> = Vec::new();
-            for a in 0..nx {
-                for c in 0..nz {
-                    let q = [w.x0 + (a as f64 + 0.5) * dx, 0.0, w.z0 + (c as f64 + 0.5) * dz];
-                    let v = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-                    let r2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-                    let r = r2.sqrt();
-                    let d = v.map(|x| x / r);
-                    let cos_w = d[1];
-                    let cos_s = -(d[0] * grid.normal[0] + d[1] * grid.normal[1] + d[2] * grid.normal[2]);
-                    if cos_w <= 0.0 || cos_s <= 0.0 {
-                        continue;
-                    }
-                    if let Some(o) = m.rows.patch_of(frame.to_local(d)) {
-                        rows.push((o, cos_w * cos_s * da / r2));
-                    }
+            for q in &elements {
+                let v = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+                let r2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+                let r = r2.sqrt();
+                let d = v.map(|x| x / r);
+                let cos_w = d[1];
+                let cos_s = -(d[0] * grid.normal[0] + d[1] * grid.normal[1] + d[2] * grid.normal[2]);
+                if cos_w <= 0.0 || cos_s <= 0.0 {
+                    continue;
+                }
+                if let Some(o) = m.rows.patch_of(frame.to_local(d)) {
+                    rows.push((o, cos_w * cos_s * da / r2));
                 }
             }
             let mut g = vec![0.0; ninc];

@@ -298,17 +298,13 @@ pub struct GrazingRow {
 
 /// Analytic illuminance at `p` (facing up) from a Lambertian window of radiance `l`.
 pub fn lambertian_window(w: &Window, p: [f64; 3], l: f64) -> f64 {
-    let (n, m) = (600, 150);
-    let (dx, dz) = ((w.x1 - w.x0) / n as f64, (w.z1 - w.z0) / m as f64);
+    let (elements, da) = w.elements(600, 150);
     let mut e = 0.0;
-    for a in 0..n {
-        for c in 0..m {
-            let q = [w.x0 + (a as f64 + 0.5) * dx, 0.0, w.z0 + (c as f64 + 0.5) * dz];
-            let v = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-            let r2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-            let r = r2.sqrt();
-            e += (v[1] / r) * (-v[2] / r) / r2 * dx * dz;
-        }
+    for q in &elements {
+        let v = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+        let r2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        let r = r2.sqrt();
+        e += (v[1] / r) * (-v[2] / r) / r2 * da;
     }
     l * e
 }
@@ -457,3 +453,23 @@ pub fn smear_suns(quick: bool) -> Vec<(f64, f64)> {
     all[..if quick { 3 } else { 5 }].to_vec()
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Far from a small window the element sum is a point source: L·A·cos θ_w·cos θ_s / r².
+    #[test]
+    fn lambertian_window_far_away_is_a_point_source() {
+        let w = crate::scene::Window::new("w", 1.0, 1.1, 1.0, 1.1, crate::scene::Pane::Glass { transmittance: 1.0 });
+        let (elements, da) = w.elements(3, 2);
+        assert_eq!(elements.len(), 6);
+        assert!((da * 6.0 - 0.01).abs() < 1e-15);
+        assert!(elements.iter().all(|q| q[0] > 1.0 && q[0] < 1.1 && q[2] > 1.0 && q[2] < 1.1 && q[1] == 0.0));
+        let p = [1.05, 20.0, -18.95]; // 20 m in front, 20 m below the window's centre
+        let (dy, dz, r2) = (20.0f64, 20.0f64, 800.0f64);
+        let want = 2.0 * 0.01 * (dy / r2.sqrt()) * (dz / r2.sqrt()) / r2;
+        let got = lambertian_window(&w, p, 2.0);
+        assert!((got / want - 1.0).abs() < 1e-3, "{got} vs {want}");
+    }
+}

@@ -165,6 +165,16 @@ impl Window {
             [self.x0, 0.0, self.z0],
         ]
     }
+
+    /// The window cut in `nx` × `nz` equal elements: their centres (on y = 0), row by row in
+    /// z within each column in x, and the area of one element.
+    pub fn elements(&self, nx: usize, nz: usize) -> (Vec<[f64; 3]>, f64) {
+        let (dx, dz) = ((self.x1 - self.x0) / nx as f64, (self.z1 - self.z0) / nz as f64);
+        let centres = (0..nx)
+            .flat_map(|a| (0..nz).map(move |c| [self.x0 + (a as f64 + 0.5) * dx, 0.0, self.z0 + (c as f64 + 0.5) * dz]))
+            .collect();
+        (centres, dx * dz)
+    }
 }
 
 /// Rectangular grid of sensors: point (i, j) = origin + i·dx·u + j·dy·v, facing `normal`.
