@@ -64,7 +64,8 @@ fn scene(dir: &Path, name: &str, window: Option<&str>, theta: f64, phi: f64) -> 
 
 fn rtrace(dir: &Path, oct: &Path, opts: &[&str], input: &str) -> Vec<f64> {
     let mut cmd = engine().command_with("rtrace", &[dir]);
-    cmd.current_dir(dir).args(["-h"]).args(opts).arg(oct);
+    // -u-: upstream's default -u+ seeds from the clock (the BSDF material samples its peak).
+    cmd.current_dir(dir).args(["-h", "-u-"]).args(opts).arg(oct);
     cmd.stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped());
     let mut child = cmd.spawn().unwrap();
     // A writer thread: rtrace's output pipe fills long before a big input is written.

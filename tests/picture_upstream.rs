@@ -46,7 +46,7 @@ fn render(e: &Engine, dir: &Path) -> std::path::PathBuf {
     std::fs::write(dir.join("t.oct"), run(c)).unwrap();
     let mut c = e.command("rpict");
     c.current_dir(dir)
-        .args("-vp 0 -6 1 -vd 0 1 -0.1 -vh 50 -vv 35 -x 64 -y 48 -ab 0 t.oct".split(' '));
+        .args("-vp 0 -6 1 -vd 0 1 -0.1 -vh 50 -vv 35 -x 64 -y 48 -ab 0 -u- t.oct".split(' '));
     let p = dir.join("t.hdr");
     std::fs::write(&p, run(c)).unwrap();
     p

@@ -148,7 +148,8 @@ impl Ctx<'_> {
     }
 }
 
-/// Grid options: no ambient cache (sensor points), uncorrelated sampling.
+/// Grid options: no ambient cache (sensor points), correlated sampling (`-u-`: a rerun gives
+/// the same numbers; independent streams come from `illuminance`'s `seed`).
 pub fn grid_options(ab: u32, ad: u32) -> RenderOptions {
     RenderOptions {
         ab: Some(ab),
@@ -156,12 +157,12 @@ pub fn grid_options(ab: u32, ad: u32) -> RenderOptions {
         as_: Some(0),
         aa: Some(0.0),
         lw: Some(1e-6),
-        uncorrelated: Some(true),
+        uncorrelated: Some(false),
         ..Default::default()
     }
 }
 
-/// Picture options: ambient cache on.
+/// Picture options: ambient cache on, `-u-` (independent pictures differ by `-pj`).
 pub fn render_options(ab: u32, ad: u32) -> RenderOptions {
     RenderOptions {
         ab: Some(ab),
@@ -170,7 +171,7 @@ pub fn render_options(ab: u32, ad: u32) -> RenderOptions {
         aa: Some(0.1),
         ar: Some(64),
         lw: Some(1e-5),
-        uncorrelated: Some(true),
+        uncorrelated: Some(false),
         ..Default::default()
     }
 }
@@ -336,7 +337,7 @@ fn workaround_mkillum(
 
 /// Illuminance (lux) at the grid's sensors. `seed` > 0 sends that many dummy rays first, so
 /// that the random stream of an otherwise identical run differs (upstream rtrace has no seed
-/// option and `-u+` runs repeat themselves exactly).
+/// option; under `-u-` a run repeats exactly and the dummy rays shift its sample index).
 pub fn illuminance(
     engine: &Engine,
     built: &Built,

@@ -1,6 +1,7 @@
 //! Rendering options shared by rtrace, rpict (and mkillum, which passes them to rtrace).
 
-/// Radiance's ray-tracing parameters. `None` leaves the program's default.
+/// Radiance's ray-tracing parameters. `None` leaves the program's default, except for `-u`
+/// (see [`RenderOptions::uncorrelated`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RenderOptions {
     /// -ab: ambient bounces.
@@ -29,7 +30,11 @@ pub struct RenderOptions {
     pub dc: Option<f64>,
     /// -dr: source relays.
     pub dr: Option<u32>,
-    /// -u: uncorrelated (true) or correlated (false, reproducible) sampling.
+    /// -u: uncorrelated (true) or correlated (false) sampling. `None` means `-u-`, not the
+    /// program's default: upstream's `-u+` seeds its random numbers from the clock, so the
+    /// same input gives other numbers a second later (findings.md §7). With `-u-` a run
+    /// repeats exactly; independent streams come from distinct inputs (e.g. rays traced
+    /// before the ones that count), which the caller records.
     pub uncorrelated: Option<bool>,
     /// Anything else, verbatim (e.g. `["-ss", "0"]`).
     pub extra: Vec<String>,
@@ -58,9 +63,7 @@ impl RenderOptions {
         if let Some([r, g, b]) = self.av {
             a.extend(["-av".to_string(), r.to_string(), g.to_string(), b.to_string()]);
         }
-        if let Some(u) = self.uncorrelated {
-            a.push(if u { "-u+" } else { "-u-" }.to_string());
-        }
+        a.push(if self.uncorrelated == Some(true) { "-u+" } else { "-u-" }.to_string());
         a.extend(self.extra.iter().cloned());
         a
     }

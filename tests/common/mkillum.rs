@@ -140,7 +140,7 @@ pub fn irradiance(dir: &Path, oct: &Path, pts: &[([f64; 3], [f64; 3])], opts: &[
         ));
     }
     let mut c = Command::new(engine().program("rtrace"));
-    c.args(["-h", "-I+", "-ov"])
+    c.args(["-h", "-I+", "-ov", "-u-"])
         .args(opts)
         .arg(oct)
         .current_dir(dir)
