@@ -46,6 +46,11 @@ fn tiny_study_is_complete_and_auto_meets_its_target() {
     }
     assert!(rows.iter().any(|r| r["pareto"] == Value::Bool(true)));
 
+    // Every asserted figure, for the reproducibility loop (the same numbers every run: -u-).
+    eprintln!("figure reference.noise_of_mean {}", office.reference.noise_of_mean);
+    for r in rows {
+        eprintln!("figure row {} {} rmse_rel {}", r["method"], r["setting"], r["rmse_rel"]);
+    }
     // The reference's noise is below the tolerance auto is held to.
     let target = cfg.targets[0];
     assert!(office.reference.noise_of_mean < target, "reference noise {}", office.reference.noise_of_mean);
@@ -77,11 +82,15 @@ fn tiny_study_is_complete_and_auto_meets_its_target() {
     let pc = s.sweep.iter().find(|w| w.method == "mkillum-klems").unwrap();
     let xi = s.sweep.iter().find(|w| w.method == "mkillum-klems-xi").unwrap();
     assert_eq!(pc.steps_without_explicit_sun + xi.steps_without_explicit_sun, 0);
+    eprintln!("figure sweep.jump klems {} klems_xi {}", pc.ceiling_max_jump_rel, xi.ceiling_max_jump_rel);
     assert!(xi.ceiling_max_jump_rel < 0.5 * pc.ceiling_max_jump_rel, "{} vs {}", xi.ceiling_max_jump_rel, pc.ceiling_max_jump_rel);
     // Grazing: the data miss 87.5°–90°, which only the 5° basis resolves (almost no light
     // toward the sensor at 87.6°); away from grazing every basis agrees with the analytic
     // Lambertian window.
     let g = |m: &str| s.grazing.iter().find(|r| r.method == m).unwrap();
+    for m in ["mkillum-klems", "mkillum-tregenza", "mkillum-epfl"] {
+        eprintln!("figure grazing {m} {:?}", g(m).ratio);
+    }
     assert!(g("mkillum-epfl").ratio[0] < 0.5, "{:?}", g("mkillum-epfl").ratio);
     for m in ["mkillum-klems", "mkillum-tregenza", "mkillum-epfl"] {
         for r in &g(m).ratio[2..] {

@@ -82,11 +82,13 @@ fn quick_demo_shows_what_the_cfs_changes() {
             f(&v(k, "cfs")["ceiling_share"]),
             f(&v(k, "glass")["ceiling_share"]),
         );
+        eprintln!("figure {k}.ceiling_share cfs {c} glass {g}");
         assert!(c > g * 1.3, "{k}: ceiling share CFS {c} vs glass {g}");
         let (cc, gc) = (
             f(&v(k, "cfs")["ceiling"]["mean_lux"]),
             f(&v(k, "glass")["ceiling"]["mean_lux"]),
         );
+        eprintln!("figure {k}.ceiling_lux cfs {cc} glass {gc}");
         assert!(cc > gc, "{k}: ceiling illuminance CFS {cc} vs glass {gc}");
     }
     // ... and in summer it lets through much less direct sun.
@@ -94,6 +96,7 @@ fn quick_demo_shows_what_the_cfs_changes() {
         f(&v("summer", "cfs")["sun_through_upper_window_lm"]),
         f(&v("summer", "glass")["sun_through_upper_window_lm"]),
     );
+    eprintln!("figure summer.sun_through_lm cfs {cs} glass {gs}");
     assert!(
         cs < 0.5 * gs,
         "summer sun through the upper window: CFS {cs} lm vs glass {gs} lm"
@@ -105,6 +108,7 @@ fn quick_demo_shows_what_the_cfs_changes() {
         let on = f(&by(k)["sun_on_upper_window_lm"]);
         let tau = f(&by(k)["tau_sample_for_sun"]);
         let got = f(&v(k, "cfs")["sun_through_upper_window_lm"]) / on;
+        eprintln!("figure {k}.cfs_passes {got} matrix {tau}");
         assert!(
             (got - tau).abs() < 0.05 * tau + 0.005,
             "{k}: CFS passes {got} of the sun on it, its matrix says {tau}"
@@ -112,6 +116,7 @@ fn quick_demo_shows_what_the_cfs_changes() {
     }
     let g = f(&v("winter", "glass")["sun_through_upper_window_lm"])
         / f(&by("winter")["sun_on_upper_window_lm"]);
+    eprintln!("figure winter.glass_passes {g}");
     assert!(
         (g - 0.78).abs() < 0.04,
         "winter: glass passes {g} of the sun on it"
