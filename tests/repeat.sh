@@ -13,9 +13,7 @@ while IFS= read -r line; do
   t=$(sed -n 's/.*"name":"\([a-z_]*\)","src_path":"[^"]*tests\/[a-z_]*\.rs".*"executable":"\([^"]*\)".*/\1 \2/p' <<<"$line")
   [ -n "$t" ] && bin[${t%% *}]=${t#* }
 done < <(cargo test --no-run --message-format=json 2>/dev/null)
-# Copies, so that a rebuild during the loop cannot swap a binary under it.
-mkdir -p "$out/bin"
-for t in "${targets[@]}"; do cp "${bin[$t]}" "$out/bin/$t"; bin[$t]="$out/bin/$t"; done
+# (Do not rebuild this checkout while the loop runs: the tests call its binaries.)
 for i in $(seq 1 "$n"); do
   for t in "${targets[@]}"; do
     "${bin[$t]}" --nocapture --test-threads 1 >"$out/$t.$i.log" 2>&1 || { echo "run $i: $t FAILED (see $out/$t.$i.log)"; }
