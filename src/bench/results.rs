@@ -1,0 +1,144 @@
+//! A study's results: rows per method and setting, the reference, ratios, and their JSON
+//! and text forms.
+
+use super::*;
+
+
+/// One row of results.json: a method at a setting on a scene.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub scene: String,
+    pub method: String,
+    pub label: String,
+    pub setting: String,
+    pub basis: Option<String>,
+    pub samples: Option<u32>,
+    pub ab: u32,
+    pub ad: u32,
+    pub interp: bool,
+    /// Building the scene (gensky, oconv, mkillum).
+    pub prepare_wall_s: f64,
+    pub prepare_cpu_s: f64,
+    /// rtrace over the work-plane grid.
+    pub grid_wall_s: f64,
+    pub grid_cpu_s: f64,
+    /// prepare + grid (what the chart's time axis shows); auto's analysis included for auto.
+    pub wall_s: f64,
+    pub cpu_s: f64,
+    /// Relative RMS error of the work-plane illuminance, per sensor, against the reference.
+    pub rmse_rel: f64,
+    /// Signed relative error of the mean work-plane illuminance.
+    pub mean_rel_err: f64,
+    pub mean_lux: f64,
+    pub render_wall_s: Option<f64>,
+    pub render_cpu_s: Option<f64>,
+    pub mean_lum: Option<f64>,
+    /// Relative error of the picture's mean luminance against the reference picture.
+    pub mean_lum_rel_err: Option<f64>,
+    pub pareto: bool,
+    pub auto_target: Option<f64>,
+    /// mkillum's warnings, if any.
+    pub note: Option<String>,
+}
+
+/// The reference of a scene.
+#[derive(Debug, Clone, Serialize)]
+pub struct Reference {
+    pub method: String,
+    pub ab: u32,
+    pub ad: u32,
+    pub runs: usize,
+    pub wall_s: f64,
+    pub cpu_s: f64,
+    pub mean_lux: f64,
+    /// Relative RMS noise per sensor of one run and of the mean of the two.
+    pub noise_per_run: f64,
+    pub noise_of_mean: f64,
+    pub points: usize,
+    pub values: Vec<f64>,
+    pub mean_lum: Option<f64>,
+    pub lum_noise_of_mean: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Ratio {
+    pub method: String,
+    pub target: f64,
+    pub seconds: Option<f64>,
+    pub how: Option<&'static str>,
+    /// seconds / the BSDF material's seconds for the same target (None if either did not
+    /// reach it).
+    pub ratio: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneResult {
+    pub key: String,
+    pub label: String,
+    pub grid_points: usize,
+    pub reference: Reference,
+    pub rows: Vec<Row>,
+    pub ratios: Vec<Ratio>,
+    pub auto: Vec<auto::Decision>,
+    /// The workaround's bias: its signed mean error at its most converged setting, and that
+    /// setting's RMS error.
+    pub workaround_bias: Option<(f64, f64)>,
+    pub seconds: f64,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone, Serialize)]
+pub struct Study {
+    pub config: Config,
+    pub command: String,
+    pub engine: String,
+    pub parts: Vec<Part>,
+    pub scenes: Vec<SceneResult>,
+    pub smear: Vec<stability::SmearRow>,
+    pub sweep: Vec<stability::SweepSeries>,
+    pub sweep_altitude_deg: f64,
+    pub grazing: Vec<stability::GrazingRow>,
+    pub noise: Vec<stability::NoiseRow>,
+    pub sky_sun: Vec<stability::SkySunRow>,
+    pub total_seconds: f64,
+    pub files: Vec<String>,
+}
+
+impl Study {
+    pub fn rows(&self) -> Vec<&Row> {
+        self.scenes.iter().flat_map(|s| &s.rows).collect()
+    }
+}
+
+
+/// The summary printed by the CLI.
+pub fn summary_text(s: &Study) -> String {
+    let mut t = String::new();
+    use std::fmt::Write as _;
+    for sc in &s.scenes {
+        let _ = writeln!(t, "{}: reference {} -ab {} -ad {} (2 runs), mean {:.0} lx, noise of the mean {:.2} % (one run {:.2} %)", sc.key, sc.reference.method, sc.reference.ab, sc.reference.ad, sc.reference.mean_lux, 100.0 * sc.reference.noise_of_mean, 100.0 * sc.reference.noise_per_run);
+        for r in &sc.rows {
+            let _ = writeln!(t, "  {:<22} {:<18} {:>8.2} s wall {:>8.2} s cpu  rmse {:>6.2} %  mean {:>+6.2} %{}{}", r.method, r.setting, r.wall_s, r.cpu_s, 100.0 * r.rmse_rel, 100.0 * r.mean_rel_err, if r.pareto { "  *front" } else { "" }, r.mean_lum_rel_err.map(|e| format!("  picture mean {:+.2} %", 100.0 * e)).unwrap_or_default());
+        }
+        for q in &sc.ratios {
+            let _ = writeln!(t, "  time to {:.0} %: {:<22} {}", q.target * 100.0, q.method, match (q.seconds, q.ratio) {
+                (Some(x), Some(r)) => format!("{x:.2} s ({}), {r:.2} × BSDF material", q.how.unwrap_or("")),
+                (Some(x), None) => format!("{x:.2} s ({}), BSDF material did not reach it", q.how.unwrap_or("")),
+                _ => "not reached".into(),
+            });
+        }
+        for d in &sc.auto {
+            let _ = writeln!(t, "  auto {:.0} %: basis {:?} s={} -ad {}, predicted basis error {:.2} %, stated noise {:.2} %, CFS share {:.2}", d.target * 100.0, d.basis, d.samples, d.ad, 100.0 * d.predicted_basis_error, 100.0 * d.stated_noise, d.cfs_share);
+        }
+    }
+    for sw in &s.sweep {
+        let _ = writeln!(t, "sweep {}: work plane largest jump {:.3} of peak (at {:.2}°), mean {:.3}; ceiling largest jump {:.3} (at {:.2}°)", sw.method, sw.max_jump_rel, sw.at_deg, sw.max_mean_jump_rel, sw.ceiling_max_jump_rel, sw.ceiling_at_deg);
+    }
+    let _ = writeln!(t, "total {:.1} s", s.total_seconds);
+    t
+}
+
+/// JSON of the study (also written as study.json).
+pub fn to_json(s: &Study) -> Value {
+    serde_json::to_value(s).unwrap_or_else(|e| json!({"error": e.to_string()}))
+}
