@@ -27,6 +27,7 @@
 pub mod gensky;
 pub mod getinfo;
 pub mod oconv;
+pub mod octree;
 pub mod options;
 pub mod rpict;
 pub mod rtrace;
