@@ -5,12 +5,14 @@
 //! With a BSDF, we read the input ourselves: BSDF polygons and rings are computed here
 //! ([`sampling`], [`output`]); other selected surfaces go one by one to upstream.
 
+pub mod direct;
 pub mod geometry;
 pub mod interp;
 pub mod options;
 pub mod output;
 pub mod sampling;
 pub mod scene;
+pub mod sources;
 pub mod upstream;
 
 pub use options::{Invocation, MkillumArgs, Settings, parse_command_line};
@@ -188,7 +190,7 @@ struct Mkillum<'a> {
     headed: HashSet<usize>,
     staged: Vec<(PathBuf, Staged)>,
     bsdfs: HashMap<PathBuf, bsdf::Matrix>,
-    candidates: Option<Vec<String>>,
+    candidates: Option<Vec<sources::Source>>,
     scratch: tempfile::TempDir,
     delegated: usize,
     warned: HashSet<String>,
@@ -456,12 +458,12 @@ impl<'a> Mkillum<'a> {
             bad(format!("the up direction u={} is along the surface normal, so the BSDF's azimuth is undefined; choose another u=", st.up.show()))
         })?;
         if self.candidates.is_none() {
-            self.candidates = Some(sampling::candidate_names(&self.args.octree)?);
+            self.candidates = Some(sources::find(self.engine, &self.args.octree)?);
         }
         let ctx = sampling::Context {
             engine: self.engine,
             args: self.args,
-            candidates: self.candidates.as_deref().unwrap_or(&[]),
+            sources: self.candidates.as_deref().unwrap_or(&[]),
             scratch: self.scratch.path(),
         };
         let seed = 0x6d6b_696c_6c75_6d00 ^ self.surface_count;
@@ -476,11 +478,8 @@ impl<'a> Mkillum<'a> {
             st.interpolate,
             seed,
         )?;
-        if inc.sources == sampling::Sources::RaysOnly {
-            self.warn(&format!(
-                "{}: {} '{}': some light sources could not be sampled explicitly; they are seen by random rays only",
-                p.origin, p.ptype, p.name
-            ));
+        for w in &inc.warnings {
+            self.warn(&format!("{}: {} '{}': {w}", p.origin, p.ptype, p.name));
         }
         let (ninc, nout) = (matrix.ninc(), matrix.nout());
         let mut rad = vec![[0.0; 3]; nout];

@@ -1,23 +1,29 @@
-//! The light arriving at a BSDF surface, per incident patch: random rays through a
-//! persistent upstream rtrace, plus light sources sampled explicitly with upstream rcontrib.
+//! The light arriving at a BSDF surface, per incident patch: light sources sampled
+//! explicitly (upstream rcontrib for those upstream samples, rays aimed at the others; see
+//! [`super::sources`] and [`super::direct`]), plus random rays through a persistent upstream
+//! rtrace that see the sampled sources black (`-dv-`).
 
 use super::Error;
+use super::direct::{self, rcontrib};
 use super::geometry::{Frame, Surface, V3, scale, sub};
 use super::options::MkillumArgs;
 use super::output::cal_text;
-use super::upstream;
+use super::sources::Source;
 use crate::basis::Basis;
 use crate::engine::Engine;
-use crate::radiance::RenderOptions;
 use crate::radiance::rtrace::{Ray, Rtrace};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
-use std::process::Stdio;
 
 /// Points used for the explicit source sampling (and the direct-light check).
 pub const SOURCE_POINTS: usize = 256;
+
+/// Share of the direct light that may go unattributed with a warning; above it, an error.
+pub const UNATTRIBUTED_ERROR: f64 = 0.02;
+/// Below this share, the difference is the two programs' rounding: nothing is said.
+pub const UNATTRIBUTED_QUIET: f64 = 0.002;
 
 /// How the light sources were handled.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,8 +32,9 @@ pub enum Sources {
     None,
     /// Sampled explicitly (these modifiers); random rays see them black (`-dv-`).
     Explicit(Vec<String>),
-    /// Some light could not be attributed to a modifier: random rays only.
-    RaysOnly,
+    /// Sampled explicitly, but this share of upstream's direct light (at most
+    /// [`UNATTRIBUTED_ERROR`]) could not be attributed to any of them and is left out.
+    Partial { sampled: Vec<String>, unattributed: f64 },
 }
 
 pub struct Incoming {
@@ -36,77 +43,17 @@ pub struct Incoming {
     /// The part of it that came from explicit source sampling.
     pub e_sources: Vec<[f64; 3]>,
     pub sources: Sources,
+    /// What the caller should tell the user.
+    pub warnings: Vec<String>,
 }
 
 pub struct Context<'a> {
     pub engine: &'a Engine,
     pub args: &'a MkillumArgs,
-    /// Candidate modifier names found in the octree.
-    pub candidates: &'a [String],
+    /// The scene's light sources.
+    pub sources: &'a [Source],
     /// A private directory for our helper files.
     pub scratch: &'a Path,
-}
-
-/// Names in the octree: NUL-terminated printable strings of a frozen octree; for an octree
-/// that refers to scene files, the words of those files too. Over-inclusive on purpose:
-/// rcontrib ignores names that are no modifier.
-pub fn candidate_names(octree: &Path) -> Result<Vec<String>, Error> {
-    let bytes = std::fs::read(octree).map_err(|source| Error::Io {
-        path: octree.to_path_buf(),
-        source,
-    })?;
-    let start = bytes
-        .windows(2)
-        .position(|w| w == b"\n\n")
-        .map(|p| p + 2)
-        .unwrap_or(0);
-    let mut seen = std::collections::HashSet::new();
-    let mut out = Vec::new();
-    let mut push = |w: &str, out: &mut Vec<String>| {
-        if !w.is_empty()
-            && w.len() < 256
-            && w != "void"
-            && w.parse::<f64>().is_err()
-            && seen.insert(w.to_string())
-        {
-            out.push(w.to_string());
-        }
-    };
-    let mut files = Vec::new();
-    for chunk in bytes[start..].split(|b| *b == 0) {
-        // Strip a leading length/type byte that may precede a name.
-        let s: &[u8] = match chunk.iter().position(|b| b.is_ascii_graphic()) {
-            Some(p) => &chunk[p..],
-            None => continue,
-        };
-        if s.len() >= 1 && s.iter().all(|b| b.is_ascii_graphic()) {
-            let w = String::from_utf8_lossy(s).into_owned();
-            if Path::new(&w).is_file() {
-                files.push(w.clone());
-            }
-            push(&w, &mut out);
-        }
-    }
-    for f in files {
-        if let Ok(text) = std::fs::read(&f) {
-            if text.len() < 64 << 20 {
-                for w in String::from_utf8_lossy(&text).split_whitespace() {
-                    push(w, &mut out);
-                }
-            }
-        }
-    }
-    Ok(out)
-}
-
-/// Options for our rtrace runs: the user's, then ours (later options win in rtrace).
-fn rtrace_options(args: &MkillumArgs, extra: &[&str]) -> RenderOptions {
-    let mut extra_v: Vec<String> = args.rtrace_opts.clone();
-    extra_v.extend(extra.iter().map(|s| s.to_string()));
-    RenderOptions {
-        extra: extra_v,
-        ..Default::default()
-    }
 }
 
 fn origins(
@@ -121,53 +68,200 @@ fn origins(
         .collect()
 }
 
-/// Runs rcontrib on rays (origin, direction) and returns all its values per ray.
-fn rcontrib(
+/// What the explicit sampling found at the surface.
+struct Explicit {
+    e: Vec<[f64; 3]>,
+    sampled: Vec<String>,
+    unattributed: f64,
+    warnings: Vec<String>,
+}
+
+/// Samples every light source explicitly: upstream's own sources through rcontrib (binned
+/// per incident patch), the others with aimed rays; checks that the attributed light is all
+/// of upstream's direct light.
+fn explicit(
     ctx: &Context,
-    opts: &[String],
-    rays: &[(V3, V3)],
-    per_ray: usize,
-) -> Result<Vec<Vec<f64>>, Error> {
-    let mut c = upstream::command(ctx.engine, "rcontrib");
-    if ctx.args.nproc > 1 {
-        c.args(["-n".to_string(), ctx.args.nproc.to_string()]);
+    frame: &Frame,
+    cols: &Basis,
+    pts: &[V3],
+    interpolate: bool,
+    rng: &mut ChaCha8Rng,
+) -> Result<Explicit, Error> {
+    let ninc = cols.len();
+    let out_dir = scale(frame.z, -1.0);
+    let mut e_src = vec![[0.0; 3]; ninc];
+    let mut warnings = Vec::new();
+
+    // Sources upstream never sees as sources: refuse what no ray can sample.
+    let mut aimed: Vec<&Source> = Vec::new();
+    for s in ctx.sources.iter().filter(|s| s.inside.is_some()) {
+        if s.mtype == "illum" || (s.mtype == "glow" && s.glow_radius == Some(0.0)) {
+            continue; // rays see an illum's alternate material, a glow as it is
+        }
+        if s.shape == "source" {
+            return Err(Error::Input {
+                origin: s.origin.clone(),
+                what: format!(
+                    "light source {}: upstream Radiance ignores a distant `source` inside an instance (no ray reaches it, the direct calculation does not sample it), so it lights nothing in any Radiance program; put it in the top-level scene (its own file given to oconv)",
+                    s.describe()
+                ),
+            });
+        }
+        if s.bound.is_none() {
+            return Err(Error::Input {
+                origin: s.origin.clone(),
+                what: format!(
+                    "light source {}: mkillum cannot aim rays at a {} inside an instance; put it in the top-level scene",
+                    s.describe(),
+                    s.shape
+                ),
+            });
+        }
+        aimed.push(s);
     }
-    c.args(opts).arg(&ctx.args.octree);
-    c.stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let child = c
-        .spawn()
-        .map_err(|e| Error::Upstream(format!("cannot start rcontrib: {e}")))?;
-    let _guard = crate::interrupt::ChildGuard::new(child.id());
-    let mut input = String::new();
-    for (o, d) in rays {
-        input.push_str(&format!(
-            "{} {} {} {} {} {}\n",
-            o[0], o[1], o[2], d[0], d[1], d[2]
-        ));
+
+    // Upstream's direct light, and each candidate modifier's share of it.
+    let direct = direct::direct(ctx.engine, ctx.args, pts, out_dir)?;
+    let direct_total: f64 = direct.iter().sum();
+    let mut candidates: Vec<String> = Vec::new();
+    for s in ctx.sources.iter().filter(|s| s.is_direct()) {
+        if !candidates.contains(&s.modifier) {
+            candidates.push(s.modifier.clone());
+        }
     }
-    let out = crate::radiance::feed_and_wait(child, input.into_bytes())
-        .map_err(|e| Error::Upstream(e.to_string()))?;
-    if !out.status.success() {
-        return Err(Error::Upstream(format!(
-            "rcontrib failed: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        )));
+    let mut found = Vec::new();
+    let mut unattributed = 0.0;
+    if direct_total > 0.0 {
+        let shares = direct::attribute(ctx.engine, ctx.args, ctx.scratch, &candidates, pts, out_dir)?;
+        let mut attributed = 0.0;
+        for (m, t) in candidates.iter().zip(&shares) {
+            if *t > 0.0 {
+                found.push(m.clone());
+                attributed += t;
+            }
+        }
+        unattributed = ((direct_total - attributed) / direct_total).max(0.0);
+        if unattributed > UNATTRIBUTED_QUIET {
+            let silent: Vec<String> = ctx
+                .sources
+                .iter()
+                .filter(|s| s.is_direct() && !found.contains(&s.modifier))
+                .map(|s| s.describe())
+                .collect();
+            let named = if found.is_empty() && silent.is_empty() {
+                "no light source was found in the scene".to_string()
+            } else {
+                format!(
+                    "sampled: {}; found but without light here: {}",
+                    if found.is_empty() { "none".into() } else { found.join(", ") },
+                    if silent.is_empty() { "none".into() } else { silent.join("; ") }
+                )
+            };
+            let what = format!(
+                "{:.1} % of the direct light on it (upstream rtrace -I) could not be attributed to a light source's modifier by rcontrib ({named})",
+                100.0 * unattributed
+            );
+            if unattributed > UNATTRIBUTED_ERROR {
+                return Err(Error::Upstream(format!(
+                    "{what}; mkillum will not leave more than {:.0} % to chance: please report the scene",
+                    100.0 * UNATTRIBUTED_ERROR
+                )));
+            }
+            warnings.push(format!("{what}; that share is left out"));
+        }
     }
-    let vals: Vec<f64> = out
-        .stdout
-        .chunks_exact(4)
-        .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as f64)
-        .collect();
-    if vals.len() != rays.len() * per_ray {
-        return Err(Error::Upstream(format!(
-            "rcontrib returned {} values, expected {}",
-            vals.len(),
-            rays.len() * per_ray
-        )));
+
+    if !found.is_empty() {
+        let rays: Vec<(V3, V3)> = pts.iter().map(|p| (*p, out_dir)).collect();
+        let cal = ctx.scratch.join("incident.cal");
+        std::fs::write(&cal, cal_text(cols)).map_err(|source| Error::Io {
+            path: cal.clone(),
+            source,
+        })?;
+        let f = |v: V3| format!("{:e}*Dx + {:e}*Dy + {:e}*Dz", v[0], v[1], v[2]);
+        let expr = format!(
+            "cf_inc = cf_patch(-({}), -({}), -({}))",
+            f(frame.x),
+            f(frame.y),
+            f(frame.z)
+        );
+        let base = direct::rcontrib_base(ctx.args, true);
+        let mut opts = base.clone();
+        opts.extend([
+            "-f".into(),
+            cal.display().to_string(),
+            "-e".into(),
+            expr,
+            "-b".into(),
+            "cf_inc".into(),
+            "-bn".into(),
+            ninc.to_string(),
+        ]);
+        for m in &found {
+            opts.extend(["-m".to_string(), m.clone()]);
+        }
+        let binned = rcontrib(ctx.engine, ctx.args, &opts, &rays, 3 * ninc * found.len())?;
+        let mut per_mod = vec![vec![[0.0; 3]; ninc]; found.len()];
+        for r in &binned {
+            for (m, em) in per_mod.iter_mut().enumerate() {
+                for i in 0..ninc {
+                    for c in 0..3 {
+                        em[i][c] += r[(m * ninc + i) * 3 + c] / pts.len() as f64;
+                    }
+                }
+            }
+        }
+        let dirs = if interpolate {
+            source_directions(ctx, &base, &found, frame, pts)?
+        } else {
+            vec![None; found.len()]
+        };
+        for (m, em) in per_mod.iter().enumerate() {
+            match dirs[m] {
+                // One distant source: its light spread over the incident patches around
+                // its direction, with weights that vary continuously with it.
+                Some(p) => {
+                    let total: [f64; 3] = em
+                        .iter()
+                        .fold([0.0; 3], |a, v| [a[0] + v[0], a[1] + v[1], a[2] + v[2]]);
+                    for (i, w) in super::interp::weights(cols, p) {
+                        for c in 0..3 {
+                            e_src[i][c] += w * total[c];
+                        }
+                    }
+                }
+                None => {
+                    for i in 0..ninc {
+                        for c in 0..3 {
+                            e_src[i][c] += em[i][c];
+                        }
+                    }
+                }
+            }
+        }
     }
-    Ok(vals.chunks(per_ray).map(|c| c.to_vec()).collect())
+
+    let mut sampled = found;
+    if !aimed.is_empty() {
+        let (e, totals) = direct::aimed(ctx.engine, ctx.args, &aimed, pts, frame, cols, rng)?;
+        for i in 0..ninc {
+            for c in 0..3 {
+                e_src[i][c] += e[i][c];
+            }
+        }
+        for (s, t) in aimed.iter().zip(&totals) {
+            let n = format!("{} (inside {})", s.modifier, s.inside.as_deref().unwrap_or(""));
+            if *t > 0.0 && !sampled.contains(&n) {
+                sampled.push(n);
+            }
+        }
+    }
+    Ok(Explicit {
+        e: e_src,
+        sampled,
+        unattributed,
+        warnings,
+    })
 }
 
 /// Measures the incoming light for every incident patch of `cols`.
@@ -183,149 +277,23 @@ pub fn incoming(
 ) -> Result<Incoming, Error> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let ninc = cols.len();
-    let out_dir = scale(frame.z, -1.0);
-
-    // Direct light from all sources at the source points (rtrace -I, no ambient).
     let pts = origins(surf, frame, thickness, SOURCE_POINTS, &mut rng);
-    let rays: Vec<Ray> = pts.iter().map(|p| Ray::new(*p, out_dir)).collect();
-    let direct = Rtrace::new(&ctx.args.octree)
-        .options(rtrace_options(
-            ctx.args,
-            &["-ab", "0", "-av", "0", "0", "0", "-aw", "0"],
-        ))
-        .irradiance(true)
-        .nproc(ctx.args.nproc)
-        .search(".")
-        .run(ctx.engine, &rays)?;
-    let direct_total: f64 = direct
-        .iter()
-        .map(|v| super::output::bright([v[0] as f64, v[1] as f64, v[2] as f64]))
-        .sum();
-
-    let mut e_src = vec![[0.0; 3]; ninc];
-    let mut sources = Sources::None;
-    if direct_total > 0.0 {
-        let ray_pairs: Vec<(V3, V3)> = pts.iter().map(|p| (*p, out_dir)).collect();
-        let mods_file = ctx.scratch.join("modifiers.txt");
-        std::fs::write(&mods_file, ctx.candidates.join("\n") + "\n").map_err(|source| {
-            Error::Io {
-                path: mods_file.clone(),
-                source,
-            }
-        })?;
-        let mut base = [
-            "-h", "-faf", "-I+", "-ab", "0", "-V+", "-dt", "0", "-dc", "1",
-        ]
-        .map(String::from)
-        .to_vec();
-        // The user's choice of correlated sampling holds for rcontrib too (-u- reproduces).
-        if let Some(u) = ctx
-            .args
-            .rtrace_opts
-            .iter()
-            .rev()
-            .find(|o| o.starts_with("-u") && o.len() <= 3)
-        {
-            base.push(u.clone());
+    let ex = explicit(ctx, frame, cols, &pts, interpolate, &mut rng)?;
+    let e_src = ex.e;
+    let sources = if ex.sampled.is_empty() {
+        Sources::None
+    } else if ex.unattributed > UNATTRIBUTED_QUIET {
+        Sources::Partial {
+            sampled: ex.sampled,
+            unattributed: ex.unattributed,
         }
-        let mut opts = base.clone();
-        opts.extend(["-M".to_string(), mods_file.display().to_string()]);
-        let per_mod = if ctx.candidates.is_empty() {
-            Vec::new()
-        } else {
-            // Should rcontrib refuse a candidate name, the random rays keep the sources.
-            rcontrib(ctx, &opts, &ray_pairs, 3 * ctx.candidates.len()).unwrap_or_default()
-        };
-        let mut found = Vec::new();
-        let mut found_total = 0.0;
-        for (k, name) in ctx.candidates.iter().enumerate() {
-            let t: f64 = per_mod
-                .iter()
-                .map(|r| super::output::bright([r[3 * k], r[3 * k + 1], r[3 * k + 2]]))
-                .sum();
-            if t > 0.0 {
-                found.push(name.clone());
-                found_total += t;
-            }
-        }
-        // The explicit sampling must account for all the direct light, else rays keep it.
-        if !found.is_empty() && (found_total - direct_total).abs() <= 0.02 * direct_total {
-            let cal = ctx.scratch.join("incident.cal");
-            std::fs::write(&cal, cal_text(cols)).map_err(|source| Error::Io {
-                path: cal.clone(),
-                source,
-            })?;
-            let f = |v: V3| format!("{:e}*Dx + {:e}*Dy + {:e}*Dz", v[0], v[1], v[2]);
-            let expr = format!(
-                "cf_inc = cf_patch(-({}), -({}), -({}))",
-                f(frame.x),
-                f(frame.y),
-                f(frame.z)
-            );
-            let mut opts = base.clone();
-            opts.extend([
-                "-f".into(),
-                cal.display().to_string(),
-                "-e".into(),
-                expr,
-                "-b".into(),
-                "cf_inc".into(),
-                "-bn".into(),
-                ninc.to_string(),
-            ]);
-            for m in &found {
-                opts.extend(["-m".to_string(), m.clone()]);
-            }
-            let binned = rcontrib(ctx, &opts, &ray_pairs, 3 * ninc * found.len())?;
-            let mut per_mod = vec![vec![[0.0; 3]; ninc]; found.len()];
-            for r in &binned {
-                for (m, em) in per_mod.iter_mut().enumerate() {
-                    for i in 0..ninc {
-                        for c in 0..3 {
-                            em[i][c] += r[(m * ninc + i) * 3 + c] / pts.len() as f64;
-                        }
-                    }
-                }
-            }
-            let dirs = if interpolate {
-                source_directions(ctx, &base, &found, frame, &pts)?
-            } else {
-                vec![None; found.len()]
-            };
-            for (m, em) in per_mod.iter().enumerate() {
-                match dirs[m] {
-                    // One distant source: its light spread over the incident patches around
-                    // its direction, with weights that vary continuously with it.
-                    Some(p) => {
-                        let total: [f64; 3] = em
-                            .iter()
-                            .fold([0.0; 3], |a, v| [a[0] + v[0], a[1] + v[1], a[2] + v[2]]);
-                        for (i, w) in super::interp::weights(cols, p) {
-                            for c in 0..3 {
-                                e_src[i][c] += w * total[c];
-                            }
-                        }
-                    }
-                    None => {
-                        for i in 0..ninc {
-                            for c in 0..3 {
-                                e_src[i][c] += em[i][c];
-                            }
-                        }
-                    }
-                }
-            }
-            sources = Sources::Explicit(found);
-        } else {
-            sources = Sources::RaysOnly;
-        }
-    }
+    } else {
+        Sources::Explicit(ex.sampled)
+    };
 
     // Random rays, s per incident patch, from random points, outward through the patch.
-    let mut extra = vec![];
-    if matches!(sources, Sources::Explicit(_)) {
-        extra.push("-dv-");
-    }
+    // Every light-emitting surface that could be sampled was: rays see them black.
+    let extra = ["-dv-"];
     let mut e = e_src.clone();
     if samples > 0 {
         // `-n N`: N rtrace processes of our own, each given a fixed share of every batch.
@@ -335,7 +303,7 @@ pub fn incoming(
         let mut procs = (0..ctx.args.nproc.max(1))
             .map(|_| {
                 Rtrace::new(&ctx.args.octree)
-                    .options(rtrace_options(ctx.args, &extra))
+                    .options(direct::rtrace_options(ctx.args, &extra))
                     .search(".")
                     .spawn(ctx.engine)
             })
@@ -388,6 +356,7 @@ pub fn incoming(
         e,
         e_sources: e_src,
         sources,
+        warnings: ex.warnings,
     })
 }
 
@@ -449,7 +418,7 @@ fn source_directions(
     for m in found {
         opts.extend(["-m".to_string(), m.clone()]);
     }
-    let vals = rcontrib(ctx, &opts, &rays, 3 * found.len())?;
+    let vals = rcontrib(ctx.engine, ctx.args, &opts, &rays, 3 * found.len())?;
     let mut out = Vec::with_capacity(found.len());
     for m in 0..found.len() {
         let e = |ray: usize| {

@@ -102,6 +102,22 @@ fn read_nested(text: &str, name: &str, run: &CommandRunner, out: &mut Vec<Item>,
             .word()
             .ok_or_else(|| bad(format!("'{modifier} {ptype}': expected an identifier")))?;
         let what = format!("{ptype} '{pname}'");
+        // `mod alias name reference`: no argument counts.
+        if ptype == "alias" {
+            let target = r
+                .word()
+                .ok_or_else(|| bad(format!("{what}: expected the name it stands for")))?;
+            out.push(Item::Prim(Prim {
+                modifier,
+                ptype,
+                name: pname,
+                sargs: vec![target],
+                iargs: Vec::new(),
+                rargs: Vec::new(),
+                origin,
+            }));
+            continue;
+        }
         let count = |r: &mut Reader, kind: &str| -> Result<usize, Error> {
             let w = r.word().ok_or_else(|| Error::Input {
                 origin: origin.clone(),
@@ -263,6 +279,10 @@ pub fn fmt_e(v: f64) -> String {
 /// A primitive in upstream's layout: a blank line, the header line, strings on one line,
 /// integers on one line, reals three to a line.
 pub fn write_prim(p: &Prim, out: &mut String) {
+    if p.ptype == "alias" {
+        let _ = writeln!(out, "\n{} alias {} {}", p.modifier, p.name, p.sargs.join(" "));
+        return;
+    }
     let _ = write!(out, "\n{} {} {}\n", p.modifier, p.ptype, p.name);
     out.push_str(&p.sargs.len().to_string());
     for s in &p.sargs {

@@ -122,9 +122,9 @@ impl Cursor<'_> {
     }
 }
 
-pub fn parse(b: &[u8], path: &Path) -> Result<Octree, Error> {
-    let mut c = Cursor { b, pos: 0, path };
-    // Information header: text lines up to an empty one.
+/// The information header: text lines up to an empty one; a FORMAT= line must say `format`.
+fn read_header(c: &mut Cursor, format: &str) -> Result<Vec<String>, Error> {
+    let b = c.b;
     let mut header = Vec::new();
     loop {
         let start = c.pos;
@@ -136,18 +136,68 @@ pub fn parse(b: &[u8], path: &Path) -> Result<Octree, Error> {
         let line = String::from_utf8_lossy(&b[start..end]).into_owned();
         c.pos = end + 1;
         if line.is_empty() {
-            break;
+            return Ok(header);
         }
         if start == 0 && line.starts_with("#?") {
             continue;
         }
         if let Some(f) = line.strip_prefix("FORMAT=") {
-            if f.trim() != "Radiance_octree" {
-                return Err(c.err(format!("its header says FORMAT={f}")));
+            if f.trim() != format {
+                return Err(c.err(format!("its header says FORMAT={f}, not {format}")));
             }
         }
         header.push(line);
     }
+}
+
+/// A compiled mesh (`obj2mesh` output, `.rtm`): what it says about its materials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mesh {
+    pub header: Vec<String>,
+    pub cube_origin: [f64; 3],
+    pub cube_size: f64,
+    /// Its materials and modifiers: definitions (`obj2mesh -a`), or, for a name the mesh only
+    /// refers to, an `alias` with no target (resolved in the scene that holds the mesh).
+    pub objects: Vec<Object>,
+}
+
+/// The magic number of a mesh is this plus the size of an object index.
+const MESH_MAGIC_BASE: i64 = 4 * 8 + 287;
+
+pub fn read_mesh(path: &Path) -> Result<Mesh, Error> {
+    let b = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut c = Cursor { b: &b, pos: 0, path };
+    let header = read_header(&mut c, "Radiance_tmesh")?;
+    let magic = c.int(2)?;
+    let object_size = magic - MESH_MAGIC_BASE;
+    if !(1..=8).contains(&object_size) {
+        return Err(c.err(format!("magic number {magic} is no mesh format this reader knows")));
+    }
+    let object_size = object_size as usize;
+    let mut cube_origin = [0.0; 3];
+    for v in &mut cube_origin {
+        *v = c.number("cube origin")?;
+    }
+    let cube_size = c.number("cube size")?;
+    for _ in 0..4 {
+        c.real()?; // (u, v) limits
+    }
+    skip_tree(&mut c, object_size)?;
+    let objects = read_scene(&mut c, object_size)?;
+    Ok(Mesh {
+        header,
+        cube_origin,
+        cube_size,
+        objects,
+    })
+}
+
+pub fn parse(b: &[u8], path: &Path) -> Result<Octree, Error> {
+    let mut c = Cursor { b, pos: 0, path };
+    let header = read_header(&mut c, "Radiance_octree")?;
     let magic = c.int(2)?;
     let object_size = magic - MAGIC_BASE;
     if !(1..=8).contains(&object_size) {
@@ -171,61 +221,7 @@ pub fn parse(b: &[u8], path: &Path) -> Result<Octree, Error> {
     skip_tree(&mut c, object_size)?;
     let mut objects = Vec::new();
     if files.is_empty() {
-        let mut types = Vec::new();
-        loop {
-            let t = c.string()?;
-            if t.is_empty() {
-                break;
-            }
-            types.push(t);
-        }
-        loop {
-            let at = c.pos;
-            let t = c.int(1)?;
-            if t == -1 {
-                break;
-            }
-            let otype = usize::try_from(t)
-                .ok()
-                .and_then(|t| types.get(t))
-                .ok_or_else(|| Error::Format {
-                    path: path.to_path_buf(),
-                    offset: at,
-                    what: format!("object of type number {t}, beyond the {} types listed", types.len()),
-                })?
-                .clone();
-            let at = c.pos;
-            let m = c.int(object_size)?;
-            let modifier = match m {
-                -1 => None,
-                m if m >= 0 && (m as usize) < objects.len() => Some(m as usize),
-                m => {
-                    return Err(Error::Format {
-                        path: path.to_path_buf(),
-                        offset: at,
-                        what: format!("object {} has modifier number {m}, not an earlier object", objects.len()),
-                    });
-                }
-            };
-            let name = c.string()?;
-            let ns = c.count(2, "number of string arguments")?;
-            let mut sargs = Vec::with_capacity(ns);
-            for _ in 0..ns {
-                sargs.push(c.string()?);
-            }
-            let nr = c.count(2, "number of real arguments")?;
-            let mut rargs = Vec::with_capacity(nr);
-            for _ in 0..nr {
-                rargs.push(c.real()?);
-            }
-            objects.push(Object {
-                otype,
-                modifier,
-                name,
-                sargs,
-                rargs,
-            });
-        }
+        objects = read_scene(&mut c, object_size)?;
         if objects.len() as u64 != object_count {
             return Err(c.err(format!(
                 "it announces {object_count} objects and holds {}",
@@ -242,6 +238,68 @@ pub fn parse(b: &[u8], path: &Path) -> Result<Octree, Error> {
         object_count,
         objects,
     })
+}
+
+/// A binary scene: the table of type names, then objects up to a type number of -1.
+fn read_scene(c: &mut Cursor, object_size: usize) -> Result<Vec<Object>, Error> {
+    let path = c.path;
+    let mut objects: Vec<Object> = Vec::new();
+    let mut types = Vec::new();
+    loop {
+        let t = c.string()?;
+        if t.is_empty() {
+            break;
+        }
+        types.push(t);
+    }
+    loop {
+        let at = c.pos;
+        let t = c.int(1)?;
+        if t == -1 {
+            break;
+        }
+        let otype = usize::try_from(t)
+            .ok()
+            .and_then(|t| types.get(t))
+            .ok_or_else(|| Error::Format {
+                path: path.to_path_buf(),
+                offset: at,
+                what: format!("object of type number {t}, beyond the {} types listed", types.len()),
+            })?
+            .clone();
+        let at = c.pos;
+        let m = c.int(object_size)?;
+        let modifier = match m {
+            -1 => None,
+            m if m >= 0 && (m as usize) < objects.len() => Some(m as usize),
+            m => {
+                return Err(Error::Format {
+                    path: path.to_path_buf(),
+                    offset: at,
+                    what: format!("object {} has modifier number {m}, not an earlier object", objects.len()),
+                });
+            }
+        };
+        let name = c.string()?;
+        let ns = c.count(2, "number of string arguments")?;
+        let mut sargs = Vec::with_capacity(ns);
+        for _ in 0..ns {
+            sargs.push(c.string()?);
+        }
+        let nr = c.count(2, "number of real arguments")?;
+        let mut rargs = Vec::with_capacity(nr);
+        for _ in 0..nr {
+            rargs.push(c.real()?);
+        }
+        objects.push(Object {
+            otype,
+            modifier,
+            name,
+            sargs,
+            rargs,
+        });
+    }
+    Ok(objects)
 }
 
 /// Skips the pre-ordered tree: 0 empty, 1 a set (count, then indices), 2 eight children.
