@@ -190,7 +190,7 @@ struct Mkillum<'a> {
     headed: HashSet<usize>,
     staged: Vec<(PathBuf, Staged)>,
     bsdfs: HashMap<PathBuf, bsdf::Matrix>,
-    candidates: Option<Vec<sources::Source>>,
+    candidates: std::cell::OnceCell<Vec<sources::Source>>,
     scratch: tempfile::TempDir,
     delegated: usize,
     warned: HashSet<String>,
@@ -217,7 +217,7 @@ impl<'a> Mkillum<'a> {
             headed: HashSet::new(),
             staged: Vec::new(),
             bsdfs: HashMap::new(),
-            candidates: None,
+            candidates: Default::default(),
             scratch,
             delegated: 0,
             warned: HashSet::new(),
@@ -457,13 +457,10 @@ impl<'a> Mkillum<'a> {
         let frame = Frame::new(surf.normal, st.up.vector()).ok_or_else(|| {
             bad(format!("the up direction u={} is along the surface normal, so the BSDF's azimuth is undefined; choose another u=", st.up.show()))
         })?;
-        if self.candidates.is_none() {
-            self.candidates = Some(sources::find(self.engine, &self.args.octree)?);
-        }
         let ctx = sampling::Context {
             engine: self.engine,
             args: self.args,
-            sources: self.candidates.as_deref().unwrap_or(&[]),
+            sources: &self.candidates,
             scratch: self.scratch.path(),
         };
         let seed = 0x6d6b_696c_6c75_6d00 ^ self.surface_count;

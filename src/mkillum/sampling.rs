@@ -50,8 +50,8 @@ pub struct Incoming {
 pub struct Context<'a> {
     pub engine: &'a Engine,
     pub args: &'a MkillumArgs,
-    /// The scene's light sources.
-    pub sources: &'a [Source],
+    /// The scene's light sources, found on first use (after upstream has read the octree).
+    pub sources: &'a std::cell::OnceCell<Vec<Source>>,
     /// A private directory for our helper files.
     pub scratch: &'a Path,
 }
@@ -92,9 +92,19 @@ fn explicit(
     let mut e_src = vec![[0.0; 3]; ninc];
     let mut warnings = Vec::new();
 
+    // Upstream's direct light, and each candidate modifier's share of it.
+    let direct = direct::direct(ctx.engine, ctx.args, pts, out_dir)?;
+    let direct_total: f64 = direct.iter().sum();
+    let all: &[Source] = match ctx.sources.get() {
+        Some(v) => v,
+        None => {
+            let v = super::sources::find(ctx.engine, &ctx.args.octree)?;
+            ctx.sources.get_or_init(|| v)
+        }
+    };
     // Sources upstream never sees as sources: refuse what no ray can sample.
     let mut aimed: Vec<&Source> = Vec::new();
-    for s in ctx.sources.iter().filter(|s| s.inside.is_some()) {
+    for s in all.iter().filter(|s| s.inside.is_some()) {
         if s.mtype == "illum" || (s.mtype == "glow" && s.glow_radius == Some(0.0)) {
             continue; // rays see an illum's alternate material, a glow as it is
         }
@@ -120,11 +130,8 @@ fn explicit(
         aimed.push(s);
     }
 
-    // Upstream's direct light, and each candidate modifier's share of it.
-    let direct = direct::direct(ctx.engine, ctx.args, pts, out_dir)?;
-    let direct_total: f64 = direct.iter().sum();
     let mut candidates: Vec<String> = Vec::new();
-    for s in ctx.sources.iter().filter(|s| s.is_direct()) {
+    for s in all.iter().filter(|s| s.is_direct()) {
         if !candidates.contains(&s.modifier) {
             candidates.push(s.modifier.clone());
         }
@@ -142,8 +149,7 @@ fn explicit(
         }
         unattributed = ((direct_total - attributed) / direct_total).max(0.0);
         if unattributed > UNATTRIBUTED_QUIET {
-            let silent: Vec<String> = ctx
-                .sources
+            let silent: Vec<String> = all
                 .iter()
                 .filter(|s| s.is_direct() && !found.contains(&s.modifier))
                 .map(|s| s.describe())
