@@ -202,6 +202,48 @@ fn a_lamp_inside_an_instance() {
     check(&out, sphere_irradiance(l, c, r), "sphere lamp inside a translated instance");
 }
 
+/// Mean irradiance over the window from a rectangle of radiance `l` in the plane y = `y`
+/// (x0..x1, z0..z1, facing the window): the view-factor integral on 100 × 50 window points
+/// and 60 × 60 lamp cells.
+fn rect_irradiance(l: f64, y: f64, x: [f64; 2], z: [f64; 2]) -> f64 {
+    let (n, m) = ((100, 50), 60);
+    let da = (x[1] - x[0]) * (z[1] - z[0]) / (m * m) as f64;
+    let mut e = 0.0;
+    for i in 0..n.0 {
+        for j in 0..n.1 {
+            let p = [1.0 + 2.0 * (i as f64 + 0.5) / n.0 as f64, 0.0, 1.0 + (j as f64 + 0.5) / n.1 as f64];
+            for a in 0..m {
+                for b in 0..m {
+                    let q = [x[0] + (x[1] - x[0]) * (a as f64 + 0.5) / m as f64, y, z[0] + (z[1] - z[0]) * (b as f64 + 0.5) / m as f64];
+                    let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+                    let r2 = dot(d, d);
+                    let c = -d[1] / r2.sqrt();
+                    e += l * c * c / r2 * da;
+                }
+            }
+        }
+    }
+    e / (n.0 * n.1) as f64
+}
+
+#[test]
+fn a_light_mesh() {
+    // obj2mesh -a puts the light material in the mesh; upstream does not sample its faces.
+    // Rays aimed into the mesh's bounding sphere: measured 0.994 / 0.996 / 1.006 / 1.003 of
+    // the exact value with 16 / 64 / 256 / 1024 rays per point (hit-or-miss at the edges).
+    let d = tempfile::tempdir().unwrap();
+    let l = 40.0;
+    std::fs::write(d.path().join("lamp.mat"), format!("void light lamp.mat-1 0 0 3 {l} {l} {l}\n")).unwrap();
+    std::fs::write(
+        d.path().join("lamp.obj"),
+        "v 1.6 -3 1.1\nv 2.4 -3 1.1\nv 2.4 -3 1.9\nv 1.6 -3 1.9\nusemtl lamp.mat-1\nf 4 3 2 1\n",
+    )
+    .unwrap();
+    engine_output(d.path(), "obj2mesh", &["-a", "lamp.mat", "lamp.obj", "lamp.rtm"]);
+    let out = run(d.path(), &[("room.rad", ROOM), ("mesh.rad", "void mesh panel 1 lamp.rtm 0 0\n"), ("sky.rad", BLACK_SKY)], &["room.rad", "mesh.rad", "sky.rad"], true);
+    check(&out, rect_irradiance(l, -3.0, [1.6, 2.4], [1.1, 1.9]), "light mesh (a 0.8 m square panel 3 m away)");
+}
+
 #[test]
 fn a_sun_inside_an_instance_is_refused_with_the_reason() {
     // Upstream ignores a distant source inside an instance: no ray ever reaches it.

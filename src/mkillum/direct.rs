@@ -162,7 +162,7 @@ pub fn attribute(
 }
 
 /// Rays aimed at each point of a source's bounding sphere, per surface point.
-const AIMED_RAYS: usize = 16;
+const AIMED_RAYS: usize = 64;
 
 /// Light of sources upstream does not sample, through the surface per incident patch (RGB,
 /// averaged over the points), and each source's total brightness: rays from every point
@@ -269,7 +269,8 @@ pub fn aimed(
     for (l, (k, patch, w, d, r)) in lines.iter().zip(&meta) {
         let f: Vec<&str> = l.split('\t').map(str::trim).filter(|s| !s.is_empty()).collect();
         let s = sources[*k];
-        if f.len() < 6 || f[0] != s.name || f[1] != s.modifier {
+        // A mesh's faces are named by upstream (M-Tri), not after the mesh.
+        if f.len() < 6 || (s.shape != "mesh" && f[0] != s.name) || f[1] != s.modifier {
             continue;
         }
         let num = |x: &str| x.parse::<f64>().unwrap_or(0.0);

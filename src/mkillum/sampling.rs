@@ -104,10 +104,8 @@ fn explicit(
     };
     // Sources upstream never sees as sources: refuse what no ray can sample.
     let mut aimed: Vec<&Source> = Vec::new();
-    for s in all.iter().filter(|s| s.inside.is_some()) {
-        if s.mtype == "illum" || (s.mtype == "glow" && s.glow_radius == Some(0.0)) {
-            continue; // rays see an illum's alternate material, a glow as it is
-        }
+    // (An illum inside shows rays its alternate material, a glow of radius 0 itself.)
+    for s in all.iter().filter(|s| s.needs_aiming()) {
         if s.shape == "source" {
             return Err(Error::Input {
                 origin: s.origin.clone(),

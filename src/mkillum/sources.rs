@@ -43,6 +43,12 @@ impl Source {
     pub fn is_direct(&self) -> bool {
         self.inside.is_none() && !(self.mtype == "glow" && self.glow_radius == Some(0.0))
     }
+    /// Inside an instance or mesh, seen black by rays with `-dv-`: mkillum must aim at it.
+    pub fn needs_aiming(&self) -> bool {
+        self.inside.is_some()
+            && self.mtype != "illum"
+            && !(self.mtype == "glow" && self.glow_radius == Some(0.0))
+    }
     pub fn describe(&self) -> String {
         let mut s = format!(
             "{} '{}' (modifier '{}', {} '{}', {})",
@@ -244,24 +250,33 @@ impl Finder<'_> {
                             what: format!("{what}: instances nested more than {MAX_DEPTH} deep"),
                         });
                     }
-                    let inner = Xform::parse(&o.sargs[1..])
-                        .map_err(|w| Error::Input {
-                            origin: o.origin.clone(),
-                            what: format!("{what}: {w}"),
-                        })?
-                        .then(xf);
                     let chain = match inside {
                         Some(i) => format!("{i}, {what}"),
                         None => what.clone(),
                     };
+                    // A transform we do not follow matters only for sources to aim at.
+                    let (inner, bad) = match Xform::parse(&o.sargs[1..]) {
+                        Ok(x) => (x.then(xf), None),
+                        Err(w) => (Xform::identity(), Some(w)),
+                    };
+                    let mut found = Vec::new();
                     self.depth += 1;
                     let r = if o.otype == "instance" {
-                        self.octree(&p, &inner, Some(&chain), out)
+                        self.octree(&p, &inner, Some(&chain), &mut found)
                     } else {
-                        self.mesh(&p, objs, o, &inner, &chain, out)
+                        self.mesh(&p, objs, o, &inner, &chain, &mut found)
                     };
                     self.depth -= 1;
                     r?;
+                    if let Some(w) = bad {
+                        if let Some(s) = found.iter().find(|s| s.needs_aiming()) {
+                            return Err(Error::Input {
+                                origin: o.origin.clone(),
+                                what: format!("{what}: {w}; it holds the light source {}", s.describe()),
+                            });
+                        }
+                    }
+                    out.extend(found);
                 }
                 _ => {}
             }
