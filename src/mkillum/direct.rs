@@ -193,7 +193,7 @@ pub fn aimed(
                 return Err(Error::Input {
                     origin: s.origin.clone(),
                     what: format!(
-                        "light source {}: the BSDF surface is within its bounding sphere, where mkillum cannot aim rays at it",
+                        "{}: the BSDF surface is within its bounding sphere, where mkillum cannot aim rays at it",
                         s.describe()
                     ),
                 });

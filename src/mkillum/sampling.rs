@@ -110,7 +110,7 @@ fn explicit(
             return Err(Error::Input {
                 origin: s.origin.clone(),
                 what: format!(
-                    "light source {}: upstream Radiance ignores a distant `source` inside an instance (no ray reaches it, the direct calculation does not sample it), so it lights nothing in any Radiance program; put it in the top-level scene (its own file given to oconv)",
+                    "{}: upstream Radiance ignores a distant `source` inside an instance (no ray reaches it, the direct calculation does not sample it), so it lights nothing in any Radiance program; put it in the top-level scene (its own file given to oconv)",
                     s.describe()
                 ),
             });
@@ -119,7 +119,7 @@ fn explicit(
             return Err(Error::Input {
                 origin: s.origin.clone(),
                 what: format!(
-                    "light source {}: mkillum cannot aim rays at a {} inside an instance; put it in the top-level scene",
+                    "{}: mkillum cannot aim rays at a {} inside an instance; put it in the top-level scene",
                     s.describe(),
                     s.shape
                 ),
@@ -150,7 +150,7 @@ fn explicit(
             let silent: Vec<String> = all
                 .iter()
                 .filter(|s| s.is_direct() && !found.contains(&s.modifier))
-                .map(|s| s.describe())
+                .map(|s| format!("{} at {}", s.describe(), s.origin))
                 .collect();
             let named = if found.is_empty() && silent.is_empty() {
                 "no light source was found in the scene".to_string()

@@ -51,8 +51,8 @@ impl Source {
     }
     pub fn describe(&self) -> String {
         let mut s = format!(
-            "{} '{}' (modifier '{}', {} '{}', {})",
-            self.shape, self.name, self.modifier, self.mtype, self.material, self.origin
+            "{} '{}' (modifier '{}', {} '{}')",
+            self.shape, self.name, self.modifier, self.mtype, self.material
         );
         if let Some(i) = &self.inside {
             s.push_str(&format!(", inside {i}"));
@@ -233,7 +233,10 @@ impl Finder<'_> {
                     });
                 }
                 "instance" | "mesh" => {
-                    let what = format!("{} '{}' ({})", o.otype, o.name, o.origin);
+                    let what = match o.sargs.first() {
+                        Some(f) => format!("{} '{}' of {f} ({})", o.otype, o.name, o.origin),
+                        None => format!("{} '{}' ({})", o.otype, o.name, o.origin),
+                    };
                     let Some(file) = o.sargs.first() else {
                         return Err(Error::Input {
                             origin: o.origin.clone(),
