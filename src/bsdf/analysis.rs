@@ -1,7 +1,9 @@
 //! What a matrix does with light: hemispherical transmittance per incidence, energy
-//! conservation, negative values, reciprocity.
+//! conservation, negative values, symmetry within a block, and reciprocity across blocks
+//! as upstream checkBSDF defines it ([`file_reciprocity`], [`reverse`]).
 
-use super::{Component, Direction, Matrix, Wavelength};
+use super::{BsdfFile, Component, Direction, Matrix, Wavelength};
+use crate::basis::Basis;
 use std::f64::consts::PI;
 
 /// Options of [`analyse`].
@@ -19,11 +21,13 @@ impl Default for Options {
     }
 }
 
-/// Symmetry statistics of a square matrix in one basis.
+/// Symmetry statistics of a square matrix in one basis (`symmetry` of [`Report`]), or
+/// reciprocity statistics between blocks ([`FileReciprocity`]); see each for the formula.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reciprocity {
-    /// Relative asymmetry |f(o,i) − f(i,o)| / ((f(o,i) + f(i,o)) / 2) in %, over the pairs
-    /// o ≠ i where either value is above 1e-6 of the matrix maximum.
+    /// Per pair, in %: for `symmetry`, |f(o,i) − f(i,o)| / ((f(o,i) + f(i,o)) / 2) over the
+    /// pairs o ≠ i where either value is above 1e-6 of the matrix maximum; for
+    /// [`FileReciprocity`], checkBSDF's |a − b| / max(a, b).
     pub min_pct: f64,
     pub avg_pct: f64,
     pub max_pct: f64,
@@ -54,8 +58,9 @@ pub struct Report {
     pub lambertian: f64,
     /// Columns with τ > 1 + tolerance, with their τ.
     pub energy_violations: Vec<(usize, f64)>,
-    /// For a square matrix with the same basis on both axes.
-    pub reciprocity: Option<Reciprocity>,
+    /// f(o, i) against f(i, o) inside this block, for a square matrix with the same basis on
+    /// both axes. Not what checkBSDF calls reciprocity (that is [`file_reciprocity`]).
+    pub symmetry: Option<Reciprocity>,
 }
 
 /// Replaces negative values by 0; returns how many there were.
@@ -108,7 +113,7 @@ pub fn analyse(c: &Component, opts: &Options) -> Report {
     let min_value = m0.data.iter().copied().fold(f64::INFINITY, f64::min).max(0.0);
     let energy_violations =
         hemispherical.iter().enumerate().filter(|(_, t)| **t > 1.0 + opts.tolerance).map(|(i, t)| (i, *t)).collect();
-    let reciprocity = (m.cols.same_definition(&m.rows) && m.cols.name() == m.rows.name()).then(|| reciprocity(m));
+    let symmetry = (m.cols.same_definition(&m.rows) && m.cols.name() == m.rows.name()).then(|| symmetry(m));
     Report {
         direction: c.direction,
         wavelength: c.wavelength,
@@ -124,14 +129,14 @@ pub fn analyse(c: &Component, opts: &Options) -> Report {
         most_negative,
         lambertian: if min_value.is_finite() { PI * min_value } else { 0.0 },
         energy_violations,
-        reciprocity,
+        symmetry,
     }
 }
 
 /// f(o, i) against f(i, o): for a reflection, or a transmission through a sample that is
 /// the same seen from both sides, these are equal (Helmholtz reciprocity in a basis whose
 /// patches are used for both axes).
-fn reciprocity(m: &Matrix) -> Reciprocity {
+fn symmetry(m: &Matrix) -> Reciprocity {
     let n = m.ninc();
     let fmax = m.data.iter().copied().fold(0.0f64, f64::max);
     let floor = 1e-6 * fmax;
@@ -156,6 +161,176 @@ fn reciprocity(m: &Matrix) -> Reciprocity {
     Reciprocity { min_pct: lo, avg_pct: sum / pairs as f64, max_pct: hi, pairs }
 }
 
+/// For every patch of `b`, the patches its 180° rotation about the normal covers, with the
+/// fraction of it in each (one patch where the band has an even count, halves otherwise).
+fn rotated_patches(b: &Basis) -> Vec<Vec<(usize, f64)>> {
+    let mut out = Vec::with_capacity(b.len());
+    for band in b.bands() {
+        let n = band.nphis;
+        for k in 0..n {
+            out.push(if n % 2 == 0 || n == 1 {
+                vec![(band.first + (k + n / 2) % n, 1.0)]
+            } else {
+                vec![(band.first + (k + n / 2) % n, 0.5), (band.first + (k + n / 2 + 1) % n, 0.5)]
+            });
+        }
+    }
+    out
+}
+
+/// The block that the reversed light paths see: f'(o, i) = f(R i, R o), R the rotation by
+/// 180° about the normal, in `m`'s bases swapped (columns of f' = rows of f).
+///
+/// This is upstream's reciprocity: `Transmission Front` from `Transmission Back` (and back),
+/// and a reflection from itself. Checked with checkBSDF on Klems files: blocks related so
+/// have "Reciprocity Error" 0.0 %, the plain transpose 38 % (docs/bsdf-files.md).
+pub fn reverse(m: &Matrix) -> Matrix {
+    let (rc, rr) = (rotated_patches(&m.cols), rotated_patches(&m.rows));
+    // f' has rows in m.cols and columns in m.rows.
+    let mut out = Matrix::zeros(m.rows.clone(), m.cols.clone());
+    for o in 0..m.ninc() {
+        for i in 0..m.nout() {
+            let mut v = 0.0;
+            for &(a, wa) in &rr[i] {
+                for &(b, wb) in &rc[o] {
+                    v += wa * wb * m.get(a, b);
+                }
+            }
+            out.set(o, i, v);
+        }
+    }
+    out
+}
+
+/// `reverse(b)` in the bases of `a` (rebinned when they differ).
+fn reversed_like(a: &Matrix, b: &Matrix) -> Matrix {
+    let r = reverse(b);
+    if r.cols.same_definition(&a.cols) && r.rows.same_definition(&a.rows) {
+        r
+    } else {
+        super::rebin(&r, a.cols.clone(), a.rows.clone())
+    }
+}
+
+/// checkBSDF's statistic over the pairs where both values exceed 1e-4 sr⁻¹ (its threshold):
+/// |a − b| / max(a, b) in %, where b is the value for the reversed path.
+fn pair_stats(a: &Matrix, b_reversed: &Matrix) -> Reciprocity {
+    let (mut lo, mut hi, mut sum, mut pairs) = (f64::INFINITY, 0.0f64, 0.0, 0usize);
+    for (x, y) in a.data.iter().zip(&b_reversed.data) {
+        if *x <= 1e-4 || *y <= 1e-4 {
+            continue;
+        }
+        let e = 100.0 * (x - y).abs() / x.max(*y);
+        lo = lo.min(e);
+        hi = hi.max(e);
+        sum += e;
+        pairs += 1;
+    }
+    if pairs == 0 {
+        return Reciprocity { min_pct: 0.0, avg_pct: 0.0, max_pct: 0.0, pairs: 0 };
+    }
+    Reciprocity { min_pct: lo, avg_pct: sum / pairs as f64, max_pct: hi, pairs }
+}
+
+/// Helmholtz reciprocity across a file's blocks, as checkBSDF's "Reciprocity Error" table:
+/// transmission front against back, each reflection against itself. `None` where a block is
+/// missing (checkBSDF prints 0 0 0 there).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FileReciprocity {
+    pub transmission: Option<Reciprocity>,
+    pub reflection_front: Option<Reciprocity>,
+    pub reflection_back: Option<Reciprocity>,
+}
+
+/// Upstream's matrix case: for every pair (o, i) of the block, the value against the
+/// reversed path's value. checkBSDF also adds pseudo-random direction pairs, which weight
+/// large patches more; the figures agree to a few tenths of a point (docs/bsdf-files.md).
+pub fn file_reciprocity(file: &BsdfFile, w: Wavelength) -> FileReciprocity {
+    let get = |d| file.component(d, w).map(|c| &c.matrix);
+    let transmission = match (get(Direction::TransmissionFront), get(Direction::TransmissionBack)) {
+        (Some(f), Some(b)) => {
+            // checkBSDF takes each block's directional part (its values less their minimum)
+            // with the *other* block's Lambertian part (that block's minimum): measured,
+            // docs/bsdf-files.md. Blocks with equal minima are compared as written.
+            let lam = |m: &Matrix| m.data.iter().copied().fold(f64::INFINITY, f64::min).max(0.0);
+            let shift = lam(f) - lam(b);
+            let mut br = reversed_like(f, b);
+            br.data.iter_mut().for_each(|v| *v = v.max(0.0) + shift);
+            Some(pair_stats(f, &br))
+        }
+        _ => None,
+    };
+    let refl = |d| get(d).map(|r| pair_stats(r, &reversed_like(r, r)));
+    FileReciprocity {
+        transmission,
+        reflection_front: refl(Direction::ReflectionFront),
+        reflection_back: refl(Direction::ReflectionBack),
+    }
+}
+
+/// How far the two transmission blocks disagree about light coming in, in hemispherical
+/// terms: `Transmission Front` against the reversed `Transmission Back` (what upstream's BSDF
+/// material uses for light entering the room, shared/docs/findings.md §3).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BlockDisagreement {
+    /// τ(i) of the front block and of the reversed back block, per front column.
+    pub tau_front: Vec<f64>,
+    pub tau_back: Vec<f64>,
+    /// Largest |τ_back(i) − τ_front(i)| and its column.
+    pub max_abs: f64,
+    pub max_at: usize,
+    /// Diffuse transmittance under a uniform sky, Σ τ(i) Ω(i) / π, both ways.
+    pub uniform_front: f64,
+    pub uniform_back: f64,
+}
+
+impl BlockDisagreement {
+    /// (uniform_back − uniform_front) / uniform_front in % (0 when nothing is transmitted).
+    pub fn uniform_pct(&self) -> f64 {
+        if self.uniform_front > 0.0 { 100.0 * (self.uniform_back / self.uniform_front - 1.0) } else { 0.0 }
+    }
+    /// More than a few percent: 3 % under a uniform sky or 0.03 for some incidence.
+    pub fn significant(&self) -> bool {
+        self.uniform_pct().abs() > 3.0 || self.max_abs > 0.03
+    }
+    /// One sentence for a warning.
+    pub fn describe(&self, cols: &Basis) -> String {
+        let (t, p) = cols.centre_angles(self.max_at);
+        format!(
+            "'Transmission Front' and 'Transmission Back' disagree: under a uniform sky the front block transmits {:.4}, the back block (what Radiance's BSDF material uses for light entering) {:.4} ({:+.1} %); at incidence theta {t:.0} phi {p:.0} {:.4} against {:.4}",
+            self.uniform_front,
+            self.uniform_back,
+            self.uniform_pct(),
+            self.tau_front[self.max_at],
+            self.tau_back[self.max_at]
+        )
+    }
+}
+
+/// `None` unless the file has both visible transmission blocks.
+pub fn block_disagreement(file: &BsdfFile) -> Option<BlockDisagreement> {
+    let f = &file.component(Direction::TransmissionFront, Wavelength::Visible)?.matrix;
+    let b = &file.component(Direction::TransmissionBack, Wavelength::Visible)?.matrix;
+    let clamp = |m: &Matrix| {
+        let mut m = m.clone();
+        clamp_negative(&mut m);
+        m
+    };
+    let f = clamp(f);
+    let br = reversed_like(&f, &clamp(b));
+    let (tf, tb) = (hemispherical(&f), hemispherical(&br));
+    let w = f.cols.proj_solid_angles();
+    let uni = |t: &[f64]| t.iter().zip(&w).map(|(t, w)| t * w).sum::<f64>() / PI;
+    let (mut max_abs, mut max_at) = (0.0, 0);
+    for (i, (a, b)) in tf.iter().zip(&tb).enumerate() {
+        if (a - b).abs() > max_abs {
+            max_abs = (a - b).abs();
+            max_at = i;
+        }
+    }
+    Some(BlockDisagreement { uniform_front: uni(&tf), uniform_back: uni(&tb), tau_front: tf, tau_back: tb, max_abs, max_at })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -173,7 +348,7 @@ mod tests {
         let r = analyse(&comp(m), &Options::default());
         assert!(r.hemispherical.iter().all(|t| (t - 0.6).abs() < 1e-12));
         assert!((r.lambertian - 0.6).abs() < 1e-12);
-        let rc = r.reciprocity.unwrap();
+        let rc = r.symmetry.unwrap();
         assert_eq!(rc.max_pct, 0.0);
         assert!(r.energy_violations.is_empty());
     }
@@ -199,6 +374,31 @@ mod tests {
         let rc = analyse(&comp(m), &Options { clamp_negative: true, ..Default::default() });
         assert!((rc.hemispherical[9] - 0.9).abs() < 1e-12);
         assert_eq!(rc.negative_values, 2);
-        assert!(r.reciprocity.unwrap().max_pct > 100.0);
+        assert!(r.symmetry.unwrap().max_pct > 100.0);
+    }
+
+    #[test]
+    fn reverse_of_reverse_is_identity_and_matches_upstream_rule() {
+        let b = basis::standard(KLEMS_FULL);
+        let mut m = Matrix::zeros(b.clone(), b.clone());
+        for (k, v) in m.data.iter_mut().enumerate() {
+            *v = 0.01 + ((k * 7919) % 101) as f64 / 100.0;
+        }
+        let r = reverse(&m);
+        assert_eq!(reverse(&r).data, m.data);
+        // Band 1 (8 patches, indices 1..=8): R maps patch 1 to 5.
+        assert_eq!(r.get(2, 3), m.get(7, 6));
+        let file = BsdfFile {
+            components: vec![
+                Component { direction: Direction::TransmissionFront, wavelength: Wavelength::Visible, matrix: m.clone() },
+                Component { direction: Direction::TransmissionBack, wavelength: Wavelength::Visible, matrix: r },
+            ],
+            ..Default::default()
+        };
+        let rc = file_reciprocity(&file, Wavelength::Visible);
+        assert_eq!(rc.transmission.unwrap().max_pct, 0.0);
+        assert!(rc.reflection_front.is_none());
+        let d = block_disagreement(&file).unwrap();
+        assert!(d.max_abs < 1e-12 && !d.significant());
     }
 }

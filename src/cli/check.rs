@@ -28,6 +28,8 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     let opts = analysis::Options { tolerance: args.tolerance, clamp_negative: args.clamp_negative };
     let reports: Vec<analysis::Report> = file.components.iter().map(|c| analysis::analyse(c, &opts)).collect();
     let bad = reports.iter().any(|r| !r.energy_violations.is_empty());
+    let recip = analysis::file_reciprocity(&file, bsdf::Wavelength::Visible);
+    let disagreement = analysis::block_disagreement(&file);
     if args.json {
         let comps: Vec<serde_json::Value> = reports
             .iter()
@@ -47,20 +49,40 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
                     "negative_values": r.negative_values,
                     "most_negative": r.most_negative,
                     "energy_violations": r.energy_violations.iter().map(|(i, t)| serde_json::json!({"column": i, "hemispherical": t})).collect::<Vec<_>>(),
-                    "reciprocity": r.reciprocity.map(|x| serde_json::json!({"min_pct": x.min_pct, "avg_pct": x.avg_pct, "max_pct": x.max_pct, "pairs": x.pairs})),
+                    "symmetry": r.symmetry.map(stats_json),
                 })
             })
             .collect();
         let m = &file.material;
+        let dis = disagreement.as_ref().map(|d| {
+            serde_json::json!({"uniform_sky_front": d.uniform_front, "uniform_sky_back": d.uniform_back,
+                               "uniform_sky_pct": d.uniform_pct(), "max_abs": d.max_abs, "max_at": d.max_at,
+                               "significant": d.significant()})
+        });
         let out = serde_json::json!({
             "file": args.file.display().to_string(),
             "material": {"name": m.name, "manufacturer": m.manufacturer, "device_type": m.device_type,
                          "thickness_m": m.thickness, "width_m": m.width, "height_m": m.height},
             "components": comps,
+            "reciprocity": {
+                "transmission": recip.transmission.map(stats_json),
+                "reflection_front": recip.reflection_front.map(stats_json),
+                "reflection_back": recip.reflection_back.map(stats_json),
+            },
+            "transmission_blocks": dis,
         });
         println!("{out}");
     } else {
         print_text(&args, &file, &reports);
+        print_reciprocity(&recip);
+    }
+    if let Some(d) = disagreement.as_ref().filter(|d| d.significant()) {
+        let cols = &file.component(bsdf::Direction::TransmissionFront, bsdf::Wavelength::Visible).unwrap().matrix.cols;
+        eprintln!(
+            "cfsrad: warning: {}: {}; our mkillum uses the front block (w= chooses), so the BSDF material will give a different answer from the same file",
+            args.file.display(),
+            d.describe(cols)
+        );
     }
     if bad {
         eprintln!(
@@ -104,9 +126,9 @@ fn print_text(args: &Args, file: &bsdf::BsdfFile, reports: &[analysis::Report]) 
         } else {
             println!("  negative values: 0");
         }
-        if let Some(x) = r.reciprocity {
+        if let Some(x) = r.symmetry {
             println!(
-                "  symmetry f(o,i) vs f(i,o) (min avg max %): {:.3} {:.3} {:.3} over {} pairs",
+                "  symmetry within the block, f(o,i) vs f(i,o) (min avg max %): {:.3} {:.3} {:.3} over {} pairs",
                 x.min_pct, x.avg_pct, x.max_pct, x.pairs
             );
         }
@@ -116,6 +138,26 @@ fn print_text(args: &Args, file: &bsdf::BsdfFile, reports: &[analysis::Report]) 
         }
         if r.energy_violations.len() > 10 {
             println!("  ENERGY: ... {} columns in all", r.energy_violations.len());
+        }
+    }
+}
+
+fn stats_json(x: analysis::Reciprocity) -> serde_json::Value {
+    serde_json::json!({"min_pct": x.min_pct, "avg_pct": x.avg_pct, "max_pct": x.max_pct, "pairs": x.pairs})
+}
+
+/// checkBSDF's table, its labels and its format (one decimal, tab-separated).
+fn print_reciprocity(r: &analysis::FileReciprocity) {
+    println!();
+    println!("Component\tReciprocity Error (min avg max %)");
+    for (label, x) in [
+        ("Interior Refl", r.reflection_back),
+        ("Exterior Refl", r.reflection_front),
+        ("Transmission", r.transmission),
+    ] {
+        match x {
+            Some(x) if x.pairs > 0 => println!("{label}\t{:5.1}\t{:5.1}\t{:5.1}", x.min_pct, x.avg_pct, x.max_pct),
+            _ => println!("{label}\t  0\t  0\t  0"),
         }
     }
 }

@@ -187,7 +187,7 @@ struct Mkillum<'a> {
     current: usize,
     headed: HashSet<usize>,
     staged: Vec<(PathBuf, Staged)>,
-    bsdfs: HashMap<PathBuf, bsdf::Matrix>,
+    bsdfs: HashMap<(PathBuf, options::Block), bsdf::Matrix>,
     candidates: Option<Vec<String>>,
     scratch: tempfile::TempDir,
     delegated: usize,
@@ -415,7 +415,8 @@ impl<'a> Mkillum<'a> {
                 searched,
             });
         };
-        if let Some(m) = self.bsdfs.get(&path) {
+        let block = self.st.block;
+        if let Some(m) = self.bsdfs.get(&(path.clone(), block)) {
             return Ok((path.clone(), m.clone()));
         }
         let f = bsdf::read_file(&path).map_err(|source| Error::Bsdf {
@@ -424,20 +425,59 @@ impl<'a> Mkillum<'a> {
             set_at: self.st.bsdf_origin.clone(),
             source,
         })?;
-        let c = f.component(Direction::TransmissionFront, Wavelength::Visible).ok_or_else(|| Error::Input {
+        let front = f.component(Direction::TransmissionFront, Wavelength::Visible);
+        let back = f.component(Direction::TransmissionBack, Wavelength::Visible);
+        let missing = |what: &str| Error::Input {
             origin: origin.into(),
-            what: format!(
-                "BSDF file {name} has no visible 'Transmission Front' data (light from the exterior into the room), which mkillum needs"
-            ),
-        })?;
-        let mut m = c.matrix.clone();
+            what: format!("BSDF file {name} has no visible {what}, which mkillum needs (w= chooses the block)"),
+        };
+        use options::Block;
+        let use_back = match block {
+            Block::Front => false,
+            Block::Back => true,
+            Block::Auto => front.is_none(),
+        };
+        let mut m = if use_back {
+            let c = back.ok_or_else(|| {
+                missing(if block == Block::Auto {
+                    "transmission data ('Transmission Front' or 'Transmission Back')"
+                } else {
+                    "'Transmission Back' data"
+                })
+            })?;
+            if block == Block::Auto {
+                self.warn(&format!(
+                    "{origin}: BSDF file {name} has only 'Transmission Back'; its reverse (reciprocity, as Radiance's BSDF material) gives the light entering the room"
+                ));
+            }
+            bsdf::analysis::reverse(&c.matrix)
+        } else {
+            front
+                .ok_or_else(|| {
+                    missing(if back.is_some() {
+                        "'Transmission Front' data (it has 'Transmission Back': w=b or w=a uses it)"
+                    } else {
+                        "transmission data ('Transmission Front' or 'Transmission Back')"
+                    })
+                })?
+                .matrix
+                .clone()
+        };
+        if !use_back
+            && let Some(d) = bsdf::analysis::block_disagreement(&f).filter(|d| d.significant())
+        {
+            self.warn(&format!(
+                "{origin}: BSDF file {name}: {}; mkillum uses the front block (w=b for the back one), so the BSDF material will give a different answer",
+                d.describe(&m.cols)
+            ));
+        }
         for v in &mut m.data {
             // As upstream: negative BSDF values count as zero.
             if !(*v > 0.0) {
                 *v = 0.0;
             }
         }
-        self.bsdfs.insert(path.clone(), m.clone());
+        self.bsdfs.insert((path.clone(), block), m.clone());
         Ok((path, m))
     }
 

@@ -169,6 +169,19 @@ pub struct Settings {
     /// direction (bilinear between patch centres) instead of all into the patch that holds it.
     /// `x=p` (default): patch-constant, as the matrix is.
     pub interpolate: bool,
+    /// cfsrad's `w=`: which transmission block of the BSDF file drives the output.
+    pub block: Block,
+}
+
+/// `w=a` (default): `Transmission Front` when the file has it, else `Transmission Back`
+/// through reciprocity; `w=f`: the front block only; `w=b`: the back block through
+/// reciprocity, as upstream's BSDF material uses it for light entering the room.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Block {
+    #[default]
+    Auto,
+    Front,
+    Back,
 }
 
 impl Default for Settings {
@@ -189,6 +202,7 @@ impl Default for Settings {
             up: Up { axis: 2, sign: 1.0 },
             thickness: 0.0,
             interpolate: false,
+            block: Block::Auto,
         }
     }
 }
@@ -293,6 +307,16 @@ fn apply_token(tok: &str, st: &mut Settings, out: &mut LineOutcome) -> Result<()
                         "i" => true,
                         "p" => false,
                         _ => return Err("expected x=i (interpolate the sun between patches) or x=p (patch-constant)".into()),
+                    }
+                }
+                "w" => {
+                    st.block = match v {
+                        "a" => Block::Auto,
+                        "f" => Block::Front,
+                        "b" => Block::Back,
+                        _ => {
+                            return Err("expected w=f (Transmission Front), w=b (Transmission Back, reversed) or w=a (front if present)".into());
+                        }
                     }
                 }
                 _ => return Err("unknown variable".into()),
