@@ -43,6 +43,7 @@
 
 pub mod analysis;
 pub mod rebin;
+pub mod ttree;
 mod xml;
 
 pub use rebin::rebin;
@@ -51,6 +52,51 @@ pub use xml::{WriteOptions, read_file, read_str, write_file, write_to};
 use crate::basis::Basis;
 use std::path::PathBuf;
 use std::sync::Arc;
+
+/// A BSDF file of either kind, with one-line notes on blocks that were left out (Solar, NIR,
+/// colour trees, ...).
+#[derive(Debug, Clone, PartialEq)]
+pub enum AnyBsdf {
+    Matrix(BsdfFile),
+    Tree(ttree::TreeFile),
+}
+
+/// Reads a matrix or a tensor-tree file.
+pub fn read_any(path: &std::path::Path) -> Result<(AnyBsdf, Vec<String>), Error> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let name = path.display().to_string();
+    let Ok(text) = std::str::from_utf8(&bytes) else {
+        return read_file(path).map(|f| (AnyBsdf::Matrix(f), Vec::new()));
+    };
+    if ttree::is_tree(text) {
+        let t = ttree::read_str(text, &name)?;
+        let notes = t.notes.clone();
+        return Ok((AnyBsdf::Tree(t), notes));
+    }
+    let mut registry = crate::basis::Registry::global().clone();
+    let f = read_str(text, &name, &mut registry)?;
+    Ok((AnyBsdf::Matrix(f), skipped_wavelengths(text)))
+}
+
+/// Notes for the WavelengthData the matrix reader skips (it reads Visible, CIE-X, CIE-Z).
+fn skipped_wavelengths(text: &str) -> Vec<String> {
+    let mut notes: Vec<String> = Vec::new();
+    for part in text.split("<Wavelength").skip(1) {
+        if part.starts_with("Data") {
+            continue;
+        }
+        let Some(v) = part.split_once('>').and_then(|(_, r)| r.split_once('<')).map(|(v, _)| v.trim().to_string()) else {
+            continue;
+        };
+        if Wavelength::parse(&v).is_none() {
+            let n = format!("'{v}' blocks ignored (not photopic: Visible drives luminance, CIE-X/CIE-Z colour)");
+            if !notes.contains(&n) {
+                notes.push(n);
+            }
+        }
+    }
+    notes
+}
 
 /// Errors of the BSDF reader and writer. Parse errors carry the file, line and column.
 #[derive(Debug, thiserror::Error)]

@@ -5,6 +5,7 @@ pub mod check;
 pub mod convert;
 pub mod demo;
 pub mod engine;
+pub mod rebin;
 pub mod synth;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +31,8 @@ pub enum Command {
     Convert(convert::Args),
     /// Write a synthetic IEA 21 data set from an analytic BTDF.
     Synth(synth::Args),
+    /// A BSDF file (matrix or tensor tree) as a matrix file in one of our bases.
+    Rebin(rebin::Args),
 }
 
 /// Runs `cfsrad`; returns the process exit code.
@@ -43,6 +46,7 @@ pub fn main() -> i32 {
         Command::Check(a) => check::run(a),
         Command::Convert(a) => convert::run(a),
         Command::Synth(a) => synth::run(a),
+        Command::Rebin(a) => rebin::run(a),
     };
     report(r)
 }
