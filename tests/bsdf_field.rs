@@ -218,3 +218,152 @@ fn disagreeing_blocks_are_reported_with_the_uniform_sky_figure() {
     eprintln!("average output radiance: front {l_front:.5}, back {l_back:.5}");
     assert!((l_back / l_front - 0.8).abs() < 1e-3, "{l_back} / {l_front}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Tensor trees made by bsdf2ttree from an analytic BTDF: a Lambertian part of 0.1 plus a
+// Gaussian lobe of 0.3 around the straight-through direction (in projected coordinates,
+// exp(−|d|²/s)/(π s), s = 0.05), transmission only (`-e` expression, no .cal file).
+
+const LOBE: &str = "tf(ix,iy,iz,ox,oy,oz)=if(-iz*oz, 0.1/PI+0.3*exp(-((ox+ix)^2+(oy+iy)^2)/0.05)/PI/0.05, 0);";
+
+fn make_tree(dir: &Path, name: &str, iso: bool, log2: u32) -> std::path::PathBuf {
+    let mut c = cb::engine().command("bsdf2ttree");
+    if iso {
+        c.arg("-t3");
+    }
+    c.args(["-g", &log2.to_string(), "-t", "0", "-e", LOBE, "tf"]);
+    let xml = cb::run(c);
+    let p = dir.join(name);
+    std::fs::write(&p, xml).unwrap();
+    p
+}
+
+/// checkBSDF's "Max. Tot. Dir" (%) for a label.
+fn upstream_max(path: &Path, label: &str) -> f64 {
+    let mut c = cb::engine().command("checkBSDF");
+    c.arg(path);
+    let text = cb::run(c);
+    let l = text.lines().find(|l| l.starts_with(label)).unwrap_or_else(|| panic!("no {label} in\n{text}"));
+    let f: Vec<&str> = l.split_whitespace().collect();
+    f.iter().find(|w| w.ends_with('%')).unwrap().trim_end_matches('%').parse().unwrap()
+}
+
+/// The lobe's τ(θ) exactly: 0.1 + 0.3 × (the Gaussian's mass inside the unit disk).
+fn lobe_tau(theta_deg: f64) -> f64 {
+    let (d, s) = (theta_deg.to_radians().sin(), 0.05);
+    let (nr, na, rmax) = (300, 180, 0.8);
+    let mut p = 0.0;
+    for i in 0..nr {
+        let r = (i as f64 + 0.5) / nr as f64 * rmax;
+        let g = (-r * r / s).exp() / (std::f64::consts::PI * s);
+        let inside = (0..na)
+            .filter(|j| {
+                let a = (*j as f64 + 0.5) / na as f64 * 2.0 * std::f64::consts::PI;
+                let (x, y) = (d + r * a.cos(), r * a.sin());
+                x * x + y * y < 1.0
+            })
+            .count();
+        p += g * 2.0 * std::f64::consts::PI * r * (rmax / nr as f64) * inside as f64 / na as f64;
+    }
+    0.1 + 0.3 * p
+}
+
+#[test]
+fn tensor_trees_check_like_checkbsdf_and_the_function() {
+    let d = tempfile::tempdir().unwrap();
+    for (name, iso, g) in [("iso.xml", true, 5), ("aniso.xml", false, 4)] {
+        let p = make_tree(d.path(), name, iso, g);
+        let j = ours_json(&p);
+        let tree = &j["tensor_tree"].as_array().unwrap();
+        let tb = tree.iter().find(|t| t["direction"] == "Transmission Back").unwrap();
+        let ours = 100.0 * tb["max_hemispherical"].as_f64().unwrap();
+        let up = upstream_max(&p, "Int->Ext Trans");
+        // Klems columns from the tree: normal incidence against the function itself.
+        let comp = j["components"].as_array().unwrap().iter().find(|c| c["direction"] == "Transmission Back").unwrap();
+        let tau0 = comp["hemispherical"][0].as_f64().unwrap();
+        let exact0 = lobe_tau(2.5);
+        eprintln!("{name}: max hemispherical ours {ours:.2} %, checkBSDF {up:.1} %; Klems column 0: {tau0:.4}, function {exact0:.4}");
+        assert!((ours - up).abs() <= 1.5, "{name}: ours {ours} %, checkBSDF {up} %");
+        // 1 %: the tree's own resolution (bsdf2ttree samples the function per leaf).
+        assert!((tau0 / exact0 - 1.0).abs() < 0.01, "{name}: {tau0} vs {exact0}");
+    }
+}
+
+/// Hemispherical value of every Klems column and the matrix, from a file's block.
+fn klems_block(path: &Path, dir: Direction) -> Matrix {
+    let f = cfsrad::bsdf::read_file(path).unwrap();
+    f.component(dir, cfsrad::bsdf::Wavelength::Visible).unwrap().matrix.clone()
+}
+
+#[test]
+fn tree_to_klems_agrees_with_bsdf2klems() {
+    let d = tempfile::tempdir().unwrap();
+    let tree = make_tree(d.path(), "iso.xml", true, 5);
+    let ours = d.path().join("ours.xml");
+    let out = cfsrad().arg("rebin").arg(&tree).arg("-o").arg(&ours).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut c = cb::engine().command("bsdf2klems");
+    c.args(["-n", "64"]).arg(&tree);
+    let theirs = d.path().join("theirs.xml");
+    std::fs::write(&theirs, cb::run(c)).unwrap();
+    let a = klems_block(&ours, Direction::TransmissionBack);
+    let b = klems_block(&theirs, Direction::TransmissionBack);
+    // Both write a front block made from the back tree by reciprocity.
+    let af = klems_block(&ours, Direction::TransmissionFront);
+    let bf = klems_block(&theirs, Direction::TransmissionFront);
+    let w = a.rows.proj_solid_angles();
+    for (what, x, y) in [("back", &a, &b), ("front", &af, &bf)] {
+        let (tx, ty) = (analysis::hemispherical(x), analysis::hemispherical(y));
+        let worst = tx.iter().zip(&ty).map(|(p, q)| (p / q - 1.0).abs()).fold(0.0, f64::max);
+        let (mut num, mut den) = (0.0, 0.0);
+        for o in 0..x.nout() {
+            for i in 0..x.ninc() {
+                num += (x.get(o, i) - y.get(o, i)).abs() * w[o];
+                den += y.get(o, i) * w[o];
+            }
+        }
+        eprintln!("{what}: per-column τ within {:.2} %, element-wise L1 {:.2} %", 100.0 * worst, 100.0 * num / den);
+        // bsdf2klems -n 64 is itself 1.0 % (τ) and 1.2 % (L1) from its default -n on this
+        // tree; ours and its default differ by 1.5 % and 3.0 % (docs/bsdf-files.md).
+        assert!(worst < 0.03, "{what}: τ differs by {worst}");
+        assert!(num / den < 0.05, "{what}: L1 {}", num / den);
+    }
+}
+
+#[test]
+fn tensor_tree_through_mkillum_matches_the_bsdf_material() {
+    let d = tempfile::tempdir().unwrap();
+    make_tree(d.path(), "tree.xml", false, 4);
+    let sky = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
+    let win = "#@mkillum i=void c=d d=tree.xml s=32\nvoid polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n";
+    let out = cm::mkillum_in(d.path(), &[sky, BOX, win], win, &["-u-", "-ab", "0"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("tensor tree") && err.contains("from the 'Transmission Back' tree by reciprocity"), "{err}");
+    std::fs::write(d.path().join("illum.rad"), &out.stdout).unwrap();
+    std::fs::write(d.path().join("sky.rad"), sky).unwrap();
+    std::fs::write(d.path().join("box.rad"), BOX).unwrap();
+    std::fs::write(
+        d.path().join("bsdfwin.rad"),
+        "void BSDF win_bsdf 6 0 tree.xml 0 0 1 . 0 0\nwin_bsdf polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n",
+    )
+    .unwrap();
+    let lit = cm::oconv(d.path(), &["sky.rad", "box.rad", "illum.rad"], "lit.oct");
+    let mat = cm::oconv(d.path(), &["sky.rad", "box.rad", "bsdfwin.rad"], "mat.oct");
+    let pts: Vec<([f64; 3], [f64; 3])> = vec![
+        ([2.0, 1.0, 1.5], [0.0, -1.0, 0.0]),
+        ([0.5, 2.5, 0.8], [0.0, 0.0, 1.0]),
+        ([2.0, 1.5, 0.0], [0.0, 0.0, 1.0]),
+        ([3.5, 3.0, 1.2], [0.0, -1.0, 0.0]),
+        ([2.0, 4.0, 2.9], [0.0, 0.0, -1.0]),
+        ([1.0, 2.0, 0.5], [0.0, -1.0, 0.0]),
+        ([4.0, 1.5, 0.0], [0.0, 0.0, 1.0]),
+        ([2.5, 2.5, 2.0], [0.0, -1.0, 0.0]),
+    ];
+    let em = cm::irradiance(d.path(), &lit, &pts, &["-ab", "0", "-ds", "0.02", "-dj", "0"]);
+    let eb = cm::irradiance(d.path(), &mat, &pts, &["-ab", "2", "-ad", "4096", "-as", "0", "-aa", "0", "-lw", "1e-6", "-u-"]);
+    let (mm, mb) = (em.iter().sum::<f64>() / 8.0, eb.iter().sum::<f64>() / 8.0);
+    eprintln!("tree window, uniform sky: mean irradiance over 8 sensors mkillum {mm:.5}, BSDF material {mb:.5}; per sensor {em:.4?} / {eb:.4?}");
+    // 5 %: the BSDF material's spread at -ad 4096 (findings §4: 2.6 % RMS per sensor).
+    assert!((mm / mb - 1.0).abs() < 0.05, "mkillum {mm} vs BSDF material {mb}");
+}

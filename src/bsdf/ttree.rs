@@ -111,19 +111,30 @@ impl TreeFile {
         self.blocks.iter().find(|b| b.direction == d)
     }
 
-    /// The transmission blocks as matrices in `cols` × `rows` (see [`to_matrix`]); reflection
-    /// blocks are left out (a note says so).
+    /// Both transmission blocks as matrices in `cols` × `rows` (see [`to_matrix`]), the one
+    /// the file lacks through reciprocity, as bsdf2klems writes them; reflection blocks are
+    /// left out (notes say so).
     pub fn to_bsdf_file(&self, cols: &Arc<Basis>, rows: &Arc<Basis>) -> (BsdfFile, Vec<String>) {
         let mut notes = Vec::new();
         let mut components = Vec::new();
+        let (tf, tb) = (Direction::TransmissionFront, Direction::TransmissionBack);
+        for d in [tf, tb] {
+            let other = if d == tf { tb } else { tf };
+            let (src, note) = match (self.block(d), self.block(other)) {
+                (Some(b), _) => (b, None),
+                (None, Some(b)) => (b, Some(format!("'{}' made from the '{}' tree by reciprocity (as Radiance)", d.as_str(), other.as_str()))),
+                (None, None) => continue,
+            };
+            notes.extend(note);
+            components.push(Component {
+                direction: d,
+                wavelength: Wavelength::Visible,
+                matrix: to_matrix_as(src, d, cols.clone(), rows.clone(), None),
+            });
+        }
         for b in &self.blocks {
-            match b.direction {
-                Direction::TransmissionFront | Direction::TransmissionBack => components.push(Component {
-                    direction: b.direction,
-                    wavelength: Wavelength::Visible,
-                    matrix: to_matrix(b, cols.clone(), rows.clone(), None),
-                }),
-                d => notes.push(format!("'{}' tensor tree not converted (transmission only)", d.as_str())),
+            if matches!(b.direction, Direction::ReflectionFront | Direction::ReflectionBack) {
+                notes.push(format!("'{}' tensor tree not converted (transmission only)", b.direction.as_str()));
             }
         }
         (BsdfFile { material: self.material.clone(), components }, notes)
@@ -308,6 +319,13 @@ pub fn hemispherical_extrema(b: &TreeBlock) -> (f64, f64, f64) {
 /// to the incident sampling). `res` overrides the resolution: (incident directions per side of each column, outgoing
 /// cells per side of the square).
 pub fn to_matrix(b: &TreeBlock, cols: Arc<Basis>, rows: Arc<Basis>, res: Option<(usize, usize)>) -> Matrix {
+    to_matrix_as(b, b.direction, cols, rows, res)
+}
+
+/// [`to_matrix`] for the matrix of direction `as_dir`: a transmission tree gives the other
+/// transmission direction through reciprocity (upstream's swap of in and out), which keeps
+/// the per-column conservation that reversing a converted matrix would lose.
+pub fn to_matrix_as(b: &TreeBlock, as_dir: Direction, cols: Arc<Basis>, rows: Arc<Basis>, res: Option<(usize, usize)>) -> Matrix {
     let (n_in, n_out) = res.unwrap_or_else(|| (4, resolution_for(&rows, resolution(&b.tree).1)));
     let outs: Vec<([f64; 3], usize)> = (0..n_out)
         .flat_map(|k| (0..n_out).map(move |l| (k, l)))
@@ -322,7 +340,7 @@ pub fn to_matrix(b: &TreeBlock, cols: Arc<Basis>, rows: Arc<Basis>, res: Option<
     let add = |c: [f64; 3], col: usize, acc: &mut [f64], count: &mut [usize]| {
         count[col] += 1;
         for (o, r) in &outs {
-            let (i, ov) = vectors(b.direction, c, *o);
+            let (i, ov) = vectors(as_dir, c, *o);
             let f = eval(b, i, ov);
             if f != 0.0 {
                 acc[r * ninc + col] += f;

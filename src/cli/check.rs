@@ -23,8 +23,38 @@ pub struct Args {
     pub tolerance: f64,
 }
 
+/// What `check` says about a tensor-tree block, computed on the tree itself.
+struct TreeInfo {
+    direction: bsdf::Direction,
+    ndim: usize,
+    leaves: usize,
+    /// Hemispherical value over a fine grid of incidences (as checkBSDF's "Max. Tot. Dir").
+    max: f64,
+    min: f64,
+    max_theta: f64,
+}
+
 pub fn run(args: Args) -> anyhow::Result<i32> {
-    let file = bsdf::read_file(&args.file).with_context(|| format!("cannot load BSDF {}", args.file.display()))?;
+    let (any, mut notes) =
+        bsdf::read_any(&args.file).with_context(|| format!("cannot load BSDF {}", args.file.display()))?;
+    let mut trees = Vec::new();
+    let file = match any {
+        bsdf::AnyBsdf::Matrix(f) => f,
+        bsdf::AnyBsdf::Tree(t) => {
+            // Per-incidence figures in Klems Full, from the tree integrated over its patches.
+            let k = crate::basis::standard(crate::basis::KLEMS_FULL);
+            let (f, more) = t.to_bsdf_file(&k, &k);
+            notes.extend(more);
+            for b in &t.blocks {
+                let (max, min, max_theta) = bsdf::ttree::hemispherical_extrema(b);
+                trees.push(TreeInfo { direction: b.direction, ndim: b.tree.ndim, leaves: b.tree.leaves(), max, min, max_theta });
+            }
+            f
+        }
+    };
+    for n in &notes {
+        eprintln!("cfsrad: note: {}: {n}", args.file.display());
+    }
     let opts = analysis::Options { tolerance: args.tolerance, clamp_negative: args.clamp_negative };
     let reports: Vec<analysis::Report> = file.components.iter().map(|c| analysis::analyse(c, &opts)).collect();
     let bad = reports.iter().any(|r| !r.energy_violations.is_empty());
@@ -70,9 +100,28 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
                 "reflection_back": recip.reflection_back.map(stats_json),
             },
             "transmission_blocks": dis,
+            "tensor_tree": (!trees.is_empty()).then(|| trees.iter().map(|t| serde_json::json!({
+                "direction": t.direction.as_str(), "ndim": t.ndim, "leaves": t.leaves,
+                "max_hemispherical": t.max, "min_hemispherical": t.min, "max_at_theta": t.max_theta,
+            })).collect::<Vec<_>>()),
+            "notes": notes,
         });
         println!("{out}");
     } else {
+        for t in &trees {
+            println!(
+                "Tensor tree ({}-D) '{}': {} leaves; hemispherical over a fine grid of incidences: max {:.4} (theta {:.1}), min {:.4}",
+                t.ndim,
+                t.direction.as_str(),
+                t.leaves,
+                t.max,
+                t.max_theta,
+                t.min
+            );
+        }
+        if !trees.is_empty() {
+            println!("(the blocks below are the trees integrated over LBNL/Klems Full patches)");
+        }
         print_text(&args, &file, &reports);
         print_reciprocity(&recip);
     }

@@ -419,12 +419,31 @@ impl<'a> Mkillum<'a> {
         if let Some(m) = self.bsdfs.get(&(path.clone(), block)) {
             return Ok((path.clone(), m.clone()));
         }
-        let f = bsdf::read_file(&path).map_err(|source| Error::Bsdf {
+        let (any, notes) = bsdf::read_any(&path).map_err(|source| Error::Bsdf {
             origin: origin.into(),
             file: name.into(),
             set_at: self.st.bsdf_origin.clone(),
             source,
         })?;
+        for n in notes {
+            self.warn(&format!("{origin}: BSDF file {name}: {n}"));
+        }
+        let f = match any {
+            bsdf::AnyBsdf::Matrix(f) => f,
+            bsdf::AnyBsdf::Tree(t) => {
+                // Rebinned on the fly; docs/bsdf-files.md has what this costs in resolution.
+                let k = crate::basis::standard(crate::basis::KLEMS_FULL);
+                self.warn(&format!(
+                    "{origin}: BSDF file {name} is a tensor tree (TensorTree{}): its transmission is integrated over LBNL/Klems Full patches (145 x 145) for mkillum",
+                    t.ndim
+                ));
+                let (f, more) = t.to_bsdf_file(&k, &k);
+                for n in more {
+                    self.warn(&format!("{origin}: BSDF file {name}: {n}"));
+                }
+                f
+            }
+        };
         let front = f.component(Direction::TransmissionFront, Wavelength::Visible);
         let back = f.component(Direction::TransmissionBack, Wavelength::Visible);
         let missing = |what: &str| Error::Input {
