@@ -367,3 +367,124 @@ fn tensor_tree_through_mkillum_matches_the_bsdf_material() {
     // 5 %: the BSDF material's spread at -ad 4096 (findings §4: 2.6 % RMS per sensor).
     assert!((mm / mb - 1.0).abs() < 0.05, "mkillum {mm} vs BSDF material {mb}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Spectral blocks.
+
+fn constant(v: f64) -> Matrix {
+    let k = basis::standard(KLEMS_FULL);
+    let mut m = Matrix::zeros(k.clone(), k);
+    m.data.iter_mut().for_each(|x| *x = v);
+    m
+}
+
+/// wrapBSDF with one `-s` spectrum per matrix: (spectrum, block flag, matrix).
+fn wrap_spectral(dir: &Path, name: &str, parts: &[(&str, &str, &Matrix)]) -> std::path::PathBuf {
+    let mut cmd = cb::engine().command("wrapBSDF");
+    cmd.args(["-a", "kf"]);
+    for (k, (spec, flag, m)) in parts.iter().enumerate() {
+        let p = dir.join(format!("{name}{k}.dat"));
+        let mut s = String::new();
+        for o in 0..m.nout() {
+            for i in 0..m.ninc() {
+                s.push_str(&format!("{:.9e} ", m.get(o, i)));
+            }
+            s.push('\n');
+        }
+        std::fs::write(&p, s).unwrap();
+        cmd.args(["-s", spec, flag]).arg(&p);
+    }
+    cmd.arg("-U");
+    let p = dir.join(format!("{name}.xml"));
+    std::fs::write(&p, cb::run(cmd)).unwrap();
+    p
+}
+
+#[test]
+fn solar_blocks_are_noted_and_ignored() {
+    let d = tempfile::tempdir().unwrap();
+    let pi = std::f64::consts::PI;
+    wrap_spectral(d.path(), "sv", &[("Solar", "-tf", &constant(0.3 / pi)), ("Visible", "-tf", &constant(0.6 / pi))]);
+    let out = cfsrad().arg("check").arg("--json").arg(d.path().join("sv.xml")).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert_eq!(err.matches("'Solar' blocks ignored").count(), 1, "{err}");
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let c = j["components"].as_array().unwrap();
+    assert_eq!(c.len(), 1);
+    assert!((c[0]["max_hemispherical"].as_f64().unwrap() - 0.6).abs() < 1e-6);
+    let sky = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
+    let win = "#@mkillum i=void c=d d=sv.xml s=16\nvoid polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n";
+    let out = cm::mkillum_in(d.path(), &[sky, win], win, &["-u-", "-ab", "0"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && err.contains("'Solar' blocks ignored"), "{err}");
+    // A vertical window under a uniform sky of radiance 1 receives π/2; Visible τ = 0.6.
+    let l = cm::illum_colour(&String::from_utf8_lossy(&out.stdout));
+    assert!((l - 0.3).abs() < 0.003, "{l}");
+}
+
+/// The "3 r g b" colour of the first illum in mkillum output.
+fn illum_rgb(text: &str) -> [f64; 3] {
+    let lines: Vec<&str> = text.lines().collect();
+    for (k, l) in lines.iter().enumerate() {
+        let w: Vec<&str> = l.split_whitespace().collect();
+        if w.len() == 3 && w[1] == "illum" {
+            for l2 in &lines[k + 1..] {
+                let v: Vec<&str> = l2.split_whitespace().collect();
+                if v.len() == 4 && v[0] == "3" {
+                    return [v[1].parse().unwrap(), v[2].parse().unwrap(), v[3].parse().unwrap()];
+                }
+            }
+        }
+    }
+    panic!("no illum in\n{text}")
+}
+
+#[test]
+fn cie_x_and_z_blocks_colour_the_output_like_the_bsdf_material() {
+    let d = tempfile::tempdir().unwrap();
+    let pi = std::f64::consts::PI;
+    // A tinted diffuser: Y τ = 0.5, X = 1.2 Y, Z = 0.6 Y (yellowish).
+    let (kx, kz) = (1.2, 0.6);
+    wrap_spectral(
+        d.path(),
+        "tint",
+        &[("CIE-X", "-tf", &constant(kx * 0.5 / pi)), ("Visible", "-tf", &constant(0.5 / pi)), ("CIE-Z", "-tf", &constant(kz * 0.5 / pi))],
+    );
+    let sky = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
+    let win = "#@mkillum i=void c=d d=tint.xml s=16\nvoid polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n";
+    let out = cm::mkillum_in(d.path(), &[sky, BOX, win], win, &["-u-", "-ab", "0"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let ours = illum_rgb(&String::from_utf8_lossy(&out.stdout));
+    let k = cfsrad::bsdf::colour::xyz_to_rgb();
+    let expect: Vec<f64> = k.iter().map(|r| 0.25 * (r[0] * kx + r[1] + r[2] * kz)).collect();
+    // Upstream's BSDF material on the same file: channel ratios at a sensor (same paths for
+    // every channel, so the ratios carry no sampling noise).
+    std::fs::write(d.path().join("sky.rad"), sky).unwrap();
+    std::fs::write(d.path().join("box.rad"), BOX).unwrap();
+    std::fs::write(
+        d.path().join("bsdfwin.rad"),
+        "void BSDF win_bsdf 6 0 tint.xml 0 0 1 . 0 0\nwin_bsdf polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n",
+    )
+    .unwrap();
+    let mat = cm::oconv(d.path(), &["sky.rad", "box.rad", "bsdfwin.rad"], "mat.oct");
+    let mut c = cb::engine().command("rtrace");
+    c.args(["-h", "-I+", "-ov", "-ab", "2", "-ad", "2048", "-as", "0", "-aa", "0", "-lw", "1e-6", "-u-"]).arg(&mat);
+    c.current_dir(d.path()).env("RAYPATH", cm::raypath());
+    c.stdin(std::process::Stdio::piped()).stdout(std::process::Stdio::piped());
+    let mut child = c.spawn().unwrap();
+    {
+        use std::io::Write;
+        child.stdin.take().unwrap().write_all(b"2 1.5 1.5 0 -1 0\n").unwrap();
+    }
+    let o = child.wait_with_output().unwrap();
+    let up: Vec<f64> = String::from_utf8_lossy(&o.stdout).split_whitespace().map(|w| w.parse().unwrap()).collect();
+    eprintln!("tinted diffuser: mkillum RGB {ours:.5?}, expected {expect:.5?}; BSDF material irradiance RGB {up:.5?}");
+    for ch in 0..3 {
+        assert!((ours[ch] / expect[ch] - 1.0).abs() < 0.01, "channel {ch}: {ours:?} vs {expect:?}");
+    }
+    let (r_ours, b_ours) = (ours[0] / ours[1], ours[2] / ours[1]);
+    let (r_up, b_up) = (up[0] / up[1], up[2] / up[1]);
+    eprintln!("R/G ours {r_ours:.4}, BSDF material {r_up:.4}; B/G ours {b_ours:.4}, BSDF material {b_up:.4}");
+    assert!((r_ours / r_up - 1.0).abs() < 0.02 && (b_ours / b_up - 1.0).abs() < 0.02, "colour differs from upstream's");
+}

@@ -42,6 +42,7 @@
 //! ```
 
 pub mod analysis;
+pub mod colour;
 pub mod rebin;
 pub mod ttree;
 mod xml;

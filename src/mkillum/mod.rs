@@ -187,7 +187,7 @@ struct Mkillum<'a> {
     current: usize,
     headed: HashSet<usize>,
     staged: Vec<(PathBuf, Staged)>,
-    bsdfs: HashMap<(PathBuf, options::Block), bsdf::Matrix>,
+    bsdfs: HashMap<(PathBuf, options::Block), (bsdf::Matrix, Option<std::sync::Arc<[bsdf::Matrix; 3]>>)>,
     candidates: Option<Vec<String>>,
     scratch: tempfile::TempDir,
     delegated: usize,
@@ -384,7 +384,10 @@ impl<'a> Mkillum<'a> {
         Ok(())
     }
 
-    fn load_bsdf(&mut self, name: &str, origin: &str) -> Result<(PathBuf, bsdf::Matrix), Error> {
+    /// The file's transmission for mkillum (Visible), and R, G, B matrices when it has CIE-X
+    /// and CIE-Z blocks for the same direction.
+    #[allow(clippy::type_complexity)]
+    fn load_bsdf(&mut self, name: &str, origin: &str) -> Result<(PathBuf, bsdf::Matrix, Option<std::sync::Arc<[bsdf::Matrix; 3]>>), Error> {
         let path = if name.starts_with('.') || name.starts_with('/') {
             Some(PathBuf::from(name))
         } else if let Some(rest) = name.strip_prefix('~') {
@@ -416,8 +419,8 @@ impl<'a> Mkillum<'a> {
             });
         };
         let block = self.st.block;
-        if let Some(m) = self.bsdfs.get(&(path.clone(), block)) {
-            return Ok((path.clone(), m.clone()));
+        if let Some((m, rgb)) = self.bsdfs.get(&(path.clone(), block)) {
+            return Ok((path.clone(), m.clone(), rgb.clone()));
         }
         let (any, notes) = bsdf::read_any(&path).map_err(|source| Error::Bsdf {
             origin: origin.into(),
@@ -496,14 +499,30 @@ impl<'a> Mkillum<'a> {
                 *v = 0.0;
             }
         }
-        self.bsdfs.insert((path.clone(), block), m.clone());
-        Ok((path, m))
+        // Colour: the same block (or its reverse) of CIE-X and CIE-Z, in the bases of Y.
+        let dir = if use_back { Direction::TransmissionBack } else { Direction::TransmissionFront };
+        let pick = |w: Wavelength| {
+            f.component(dir, w).map(|c| {
+                let x = if use_back { bsdf::analysis::reverse(&c.matrix) } else { c.matrix.clone() };
+                if x.cols.same_definition(&m.cols) && x.rows.same_definition(&m.rows) {
+                    x
+                } else {
+                    bsdf::rebin(&x, m.cols.clone(), m.rows.clone())
+                }
+            })
+        };
+        let rgb = match (pick(Wavelength::CieX), pick(Wavelength::CieZ)) {
+            (Some(x), Some(z)) => Some(std::sync::Arc::new(bsdf::colour::rgb_matrices(&x, &m, &z))),
+            _ => None,
+        };
+        self.bsdfs.insert((path.clone(), block), (m.clone(), rgb.clone()));
+        Ok((path, m, rgb))
     }
 
     fn bsdf_surface(&mut self, p: &Prim) -> Result<(), Error> {
         let st = self.st.clone();
         let name = st.bsdf.clone().expect("bsdf set");
-        let (_, matrix) = self.load_bsdf(&name, &p.origin)?;
+        let (_, matrix, rgb) = self.load_bsdf(&name, &p.origin)?;
         let bad = |what: String| Error::Surface {
             origin: p.origin.clone(),
             ptype: p.ptype.clone(),
@@ -543,12 +562,15 @@ impl<'a> Mkillum<'a> {
         }
         let (ninc, nout) = (matrix.ninc(), matrix.nout());
         let mut rad = vec![[0.0; 3]; nout];
+        // c=d / c=a with CIE-X and CIE-Z blocks: each channel through its own matrix.
+        let rgb = rgb.filter(|_| st.colour != options::Colour::None);
         for o in 0..nout {
             let row = &matrix.data[o * ninc..(o + 1) * ninc];
-            for (f, e) in row.iter().zip(&inc.e) {
-                if *f != 0.0 {
+            for (i, (f, e)) in row.iter().zip(&inc.e).enumerate() {
+                if *f != 0.0 || rgb.is_some() {
                     for c in 0..3 {
-                        rad[o][c] += f * e[c];
+                        let fc = rgb.as_ref().map_or(*f, |m| m[c].data[o * ninc + i]);
+                        rad[o][c] += fc * e[c];
                     }
                 }
             }
