@@ -488,3 +488,24 @@ fn cie_x_and_z_blocks_colour_the_output_like_the_bsdf_material() {
     eprintln!("R/G ours {r_ours:.4}, BSDF material {r_up:.4}; B/G ours {b_ours:.4}, BSDF material {b_up:.4}");
     assert!((r_ours / r_up - 1.0).abs() < 0.02 && (b_ours / b_up - 1.0).abs() < 0.02, "colour differs from upstream's");
 }
+
+#[test]
+fn rebin_of_a_matrix_file_conserves_each_column() {
+    let d = tempfile::tempdir().unwrap();
+    let (t, f) = (basis::standard(basis::EPFL_TREGENZA), basis::standard(basis::EPFL_5DEG));
+    let m = cb::test_matrix(t.clone(), f.clone(), 0.4, 0.1, 0.2, 11);
+    let p = d.path().join("epfl.xml");
+    cfsrad::bsdf::write_file(&p, &cb::file_of(vec![(Direction::TransmissionFront, m.clone())]), &Default::default()).unwrap();
+    let out_p = d.path().join("kf.xml");
+    let out = cfsrad().args(["rebin", "--basis", "kf"]).arg(&p).arg("-o").arg(&out_p).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let k = klems_block(&out_p, Direction::TransmissionFront);
+    assert_eq!((k.ninc(), k.nout()), (145, 145));
+    // Columns are averaged over the old columns they overlap: compare with that average.
+    let expect = cfsrad::bsdf::rebin(&m, k.cols.clone(), k.rows.clone());
+    let (a, b) = (analysis::hemispherical(&k), analysis::hemispherical(&expect));
+    assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-5), "rebinned τ differs");
+    let bad = cfsrad().args(["rebin", "--basis", "nope"]).arg(&p).arg("-o").arg(d.path().join("x.xml")).output().unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(bad.status.code() == Some(1) && err.contains("unknown basis 'nope'") && !d.path().join("x.xml").exists(), "{err}");
+}

@@ -421,4 +421,18 @@ mod tests {
         assert!(!uses_bsdf("#@mkillum d=16 s=-3\n# d=a.xml\n"));
         assert!(!uses_bsdf("#@mkillum d=\n"));
     }
+
+    #[test]
+    fn block_choice() {
+        let mut st = Settings::default();
+        assert_eq!(st.block, Block::Auto);
+        assert_eq!(apply_line("w=b", &mut st).errors, 0);
+        assert_eq!(st.block, Block::Back);
+        assert_eq!(apply_line("w=f", &mut st).errors, 0);
+        assert_eq!(st.block, Block::Front);
+        let o = apply_line("w=x", &mut st);
+        assert_eq!(o.errors, 1);
+        assert!(o.messages[0].contains("w=f"), "{:?}", o.messages);
+        assert_eq!(st.block, Block::Front);
+    }
 }
