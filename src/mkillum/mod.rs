@@ -189,7 +189,7 @@ struct Mkillum<'a> {
     current: usize,
     headed: HashSet<usize>,
     staged: Vec<(PathBuf, Staged)>,
-    bsdfs: HashMap<PathBuf, bsdf::Matrix>,
+    bsdfs: HashMap<(PathBuf, options::Block), (bsdf::Matrix, Option<std::sync::Arc<[bsdf::Matrix; 3]>>)>,
     candidates: std::cell::OnceCell<Vec<sources::Source>>,
     scratch: tempfile::TempDir,
     delegated: usize,
@@ -386,7 +386,10 @@ impl<'a> Mkillum<'a> {
         Ok(())
     }
 
-    fn load_bsdf(&mut self, name: &str, origin: &str) -> Result<(PathBuf, bsdf::Matrix), Error> {
+    /// The file's transmission for mkillum (Visible), and R, G, B matrices when it has CIE-X
+    /// and CIE-Z blocks for the same direction.
+    #[allow(clippy::type_complexity)]
+    fn load_bsdf(&mut self, name: &str, origin: &str) -> Result<(PathBuf, bsdf::Matrix, Option<std::sync::Arc<[bsdf::Matrix; 3]>>), Error> {
         let path = if name.starts_with('.') || name.starts_with('/') {
             Some(PathBuf::from(name))
         } else if let Some(rest) = name.strip_prefix('~') {
@@ -417,36 +420,111 @@ impl<'a> Mkillum<'a> {
                 searched,
             });
         };
-        if let Some(m) = self.bsdfs.get(&path) {
-            return Ok((path.clone(), m.clone()));
+        let block = self.st.block;
+        if let Some((m, rgb)) = self.bsdfs.get(&(path.clone(), block)) {
+            return Ok((path.clone(), m.clone(), rgb.clone()));
         }
-        let f = bsdf::read_file(&path).map_err(|source| Error::Bsdf {
+        let (any, notes) = bsdf::read_any(&path).map_err(|source| Error::Bsdf {
             origin: origin.into(),
             file: name.into(),
             set_at: self.st.bsdf_origin.clone(),
             source,
         })?;
-        let c = f.component(Direction::TransmissionFront, Wavelength::Visible).ok_or_else(|| Error::Input {
+        for n in notes {
+            self.warn(&format!("{origin}: BSDF file {name}: {n}"));
+        }
+        let f = match any {
+            bsdf::AnyBsdf::Matrix(f) => f,
+            bsdf::AnyBsdf::Tree(t) => {
+                // Rebinned on the fly; docs/bsdf-files.md has what this costs in resolution.
+                let k = crate::basis::standard(crate::basis::KLEMS_FULL);
+                self.warn(&format!(
+                    "{origin}: BSDF file {name} is a tensor tree (TensorTree{}): its transmission is integrated over LBNL/Klems Full patches (145 x 145) for mkillum",
+                    t.ndim
+                ));
+                let (f, more) = t.to_bsdf_file(&k, &k);
+                for n in more {
+                    self.warn(&format!("{origin}: BSDF file {name}: {n}"));
+                }
+                f
+            }
+        };
+        let front = f.component(Direction::TransmissionFront, Wavelength::Visible);
+        let back = f.component(Direction::TransmissionBack, Wavelength::Visible);
+        let missing = |what: &str| Error::Input {
             origin: origin.into(),
-            what: format!(
-                "BSDF file {name} has no visible 'Transmission Front' data (light from the exterior into the room), which mkillum needs"
-            ),
-        })?;
-        let mut m = c.matrix.clone();
+            what: format!("BSDF file {name} has no visible {what}, which mkillum needs (w= chooses the block)"),
+        };
+        use options::Block;
+        let use_back = match block {
+            Block::Front => false,
+            Block::Back => true,
+            Block::Auto => front.is_none(),
+        };
+        let mut m = if use_back {
+            let c = back.ok_or_else(|| {
+                missing(if block == Block::Auto {
+                    "transmission data ('Transmission Front' or 'Transmission Back')"
+                } else {
+                    "'Transmission Back' data"
+                })
+            })?;
+            if block == Block::Auto {
+                self.warn(&format!(
+                    "{origin}: BSDF file {name} has only 'Transmission Back'; its reverse (reciprocity, as Radiance's BSDF material) gives the light entering the room"
+                ));
+            }
+            bsdf::analysis::reverse(&c.matrix)
+        } else {
+            front
+                .ok_or_else(|| {
+                    missing(if back.is_some() {
+                        "'Transmission Front' data (it has 'Transmission Back': w=b or w=a uses it)"
+                    } else {
+                        "transmission data ('Transmission Front' or 'Transmission Back')"
+                    })
+                })?
+                .matrix
+                .clone()
+        };
+        if !use_back
+            && let Some(d) = bsdf::analysis::block_disagreement(&f).filter(|d| d.significant())
+        {
+            self.warn(&format!(
+                "{origin}: BSDF file {name}: {}; mkillum uses the front block (w=b for the back one), so the BSDF material will give a different answer",
+                d.describe(&m.cols)
+            ));
+        }
         for v in &mut m.data {
             // As upstream: negative BSDF values count as zero.
             if !(*v > 0.0) {
                 *v = 0.0;
             }
         }
-        self.bsdfs.insert(path.clone(), m.clone());
-        Ok((path, m))
+        // Colour: the same block (or its reverse) of CIE-X and CIE-Z, in the bases of Y.
+        let dir = if use_back { Direction::TransmissionBack } else { Direction::TransmissionFront };
+        let pick = |w: Wavelength| {
+            f.component(dir, w).map(|c| {
+                let x = if use_back { bsdf::analysis::reverse(&c.matrix) } else { c.matrix.clone() };
+                if x.cols.same_definition(&m.cols) && x.rows.same_definition(&m.rows) {
+                    x
+                } else {
+                    bsdf::rebin(&x, m.cols.clone(), m.rows.clone())
+                }
+            })
+        };
+        let rgb = match (pick(Wavelength::CieX), pick(Wavelength::CieZ)) {
+            (Some(x), Some(z)) => Some(std::sync::Arc::new(bsdf::colour::rgb_matrices(&x, &m, &z))),
+            _ => None,
+        };
+        self.bsdfs.insert((path.clone(), block), (m.clone(), rgb.clone()));
+        Ok((path, m, rgb))
     }
 
     fn bsdf_surface(&mut self, p: &Prim) -> Result<(), Error> {
         let st = self.st.clone();
         let name = st.bsdf.clone().expect("bsdf set");
-        let (_, matrix) = self.load_bsdf(&name, &p.origin)?;
+        let (_, matrix, rgb) = self.load_bsdf(&name, &p.origin)?;
         let bad = |what: String| Error::Surface {
             origin: p.origin.clone(),
             ptype: p.ptype.clone(),
@@ -480,12 +558,15 @@ impl<'a> Mkillum<'a> {
         }
         let (ninc, nout) = (matrix.ninc(), matrix.nout());
         let mut rad = vec![[0.0; 3]; nout];
+        // c=d / c=a with CIE-X and CIE-Z blocks: each channel through its own matrix.
+        let rgb = rgb.filter(|_| st.colour != options::Colour::None);
         for o in 0..nout {
             let row = &matrix.data[o * ninc..(o + 1) * ninc];
-            for (f, e) in row.iter().zip(&inc.e) {
-                if *f != 0.0 {
+            for (i, (f, e)) in row.iter().zip(&inc.e).enumerate() {
+                if *f != 0.0 || rgb.is_some() {
                     for c in 0..3 {
-                        rad[o][c] += f * e[c];
+                        let fc = rgb.as_ref().map_or(*f, |m| m[c].data[o * ninc + i]);
+                        rad[o][c] += fc * e[c];
                     }
                 }
             }

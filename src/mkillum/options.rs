@@ -169,6 +169,19 @@ pub struct Settings {
     /// direction (bilinear between patch centres) instead of all into the patch that holds it.
     /// `x=p` (default): patch-constant, as the matrix is.
     pub interpolate: bool,
+    /// cfsrad's `w=`: which transmission block of the BSDF file drives the output.
+    pub block: Block,
+}
+
+/// `w=a` (default): `Transmission Front` when the file has it, else `Transmission Back`
+/// through reciprocity; `w=f`: the front block only; `w=b`: the back block through
+/// reciprocity, as upstream's BSDF material uses it for light entering the room.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Block {
+    #[default]
+    Auto,
+    Front,
+    Back,
 }
 
 impl Default for Settings {
@@ -189,6 +202,7 @@ impl Default for Settings {
             up: Up { axis: 2, sign: 1.0 },
             thickness: 0.0,
             interpolate: false,
+            block: Block::Auto,
         }
     }
 }
@@ -295,6 +309,16 @@ fn apply_token(tok: &str, st: &mut Settings, out: &mut LineOutcome) -> Result<()
                         _ => return Err("expected x=i (interpolate the sun between patches) or x=p (patch-constant)".into()),
                     }
                 }
+                "w" => {
+                    st.block = match v {
+                        "a" => Block::Auto,
+                        "f" => Block::Front,
+                        "b" => Block::Back,
+                        _ => {
+                            return Err("expected w=f (Transmission Front), w=b (Transmission Back, reversed) or w=a (front if present)".into());
+                        }
+                    }
+                }
                 _ => return Err("unknown variable".into()),
             }
         }
@@ -396,5 +420,19 @@ mod tests {
         assert!(uses_bsdf("x\n  #@mkillum c=d d=a.xml\n"));
         assert!(!uses_bsdf("#@mkillum d=16 s=-3\n# d=a.xml\n"));
         assert!(!uses_bsdf("#@mkillum d=\n"));
+    }
+
+    #[test]
+    fn block_choice() {
+        let mut st = Settings::default();
+        assert_eq!(st.block, Block::Auto);
+        assert_eq!(apply_line("w=b", &mut st).errors, 0);
+        assert_eq!(st.block, Block::Back);
+        assert_eq!(apply_line("w=f", &mut st).errors, 0);
+        assert_eq!(st.block, Block::Front);
+        let o = apply_line("w=x", &mut st);
+        assert_eq!(o.errors, 1);
+        assert!(o.messages[0].contains("w=f"), "{:?}", o.messages);
+        assert_eq!(st.block, Block::Front);
     }
 }
