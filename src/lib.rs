@@ -15,4 +15,5 @@ pub mod interrupt;
 pub mod mkillum;
 pub mod picture;
 pub mod radiance;
+pub mod reference;
 pub mod scene;

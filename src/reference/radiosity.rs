@@ -1,0 +1,1 @@
+//! Interreflected light of a box room of Lambertian surfaces (in progress).
