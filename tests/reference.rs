@@ -55,10 +55,17 @@ fn sensors() -> Vec<(V3, V3)> {
     ]
 }
 
+fn uniform_patches() -> Distribution {
+    let basis = basis::standard(KLEMS_FULL);
+    Distribution::Patches { radiance: vec![1.0; basis.len()], basis }
+}
+
 #[test]
 fn lambertian_window_matches_the_closed_form_view_factor() {
     let w = Window::new(&paper_window(), [0.0, 0.0, 1.0]).unwrap();
-    let em = Emitter::new(w.clone(), Distribution::Lambertian(1.0));
+    // The grid quadrature, on a constant patch-wise output (Lambertian outputs use the
+    // closed form itself).
+    let em = Emitter::new(w.clone(), uniform_patches());
     for (p, n) in sensors() {
         let c = em.irradiance_converged(p, n, Quadrature::default());
         // A sensor whose plane cuts the window sees only the part in front: the closed form
@@ -227,7 +234,7 @@ fn triangles_and_pentagons_too() {
     let tri = vec![[1.0, 0.0, 2.5], [2.0, 0.0, 1.0], [0.0, 0.0, 1.0]];
     let pent = vec![[-0.3, 0.0, 2.0], [1.0, 0.0, 2.8], [2.5, 0.0, 2.0], [2.0, 0.0, 1.0], [0.0, 0.0, 1.0]];
     for poly in [tri, pent] {
-        let em = Emitter::new(Window::new(&poly, [0.0, 0.0, 1.0]).unwrap(), Distribution::Lambertian(1.0));
+        let em = Emitter::new(Window::new(&poly, [0.0, 0.0, 1.0]).unwrap(), uniform_patches());
         for (p, n) in [([1.0, 1.5, 1.5], [0.0, -1.0, 0.0]), ([0.5, 0.7, 0.2], unit([0.2, -1.0, 1.0]))] {
             let exact = lambert_polygon(&poly, 1.0, p, n);
             let got = em.irradiance(p, n);
@@ -302,4 +309,64 @@ fn a_picture_of_a_window_puts_it_where_rpict_does() {
     // The window covers hundreds of pixels; only pixels its outline crosses may differ.
     assert!(inside > 300, "{inside} pixels on the window");
     assert!(differ <= 4, "{differ} of {inside} pixels differ from rpict's");
+}
+
+use cfsrad::reference::radiosity::{self, BoxRoom};
+
+/// The demo's office with only the upper window (the bench's simple scene).
+fn office(ceiling: f64, walls: f64, floor: f64) -> BoxRoom {
+    BoxRoom { size: [3.45, 6.0, 2.9], ceiling, walls, floor, openings: vec![[0.1, 3.35, 2.1, 2.7]] }
+}
+
+#[test]
+fn the_room_accounts_for_every_watt() {
+    // Lambertian window of radiance 1: π·A W enter; what lands on the surfaces (summed at
+    // the cells' centres), is absorbed there or leaves through the opening.
+    let w = Window::new(&paper_window(), [0.0, 0.0, 1.0]).unwrap();
+    let em = Emitter::new(w.clone(), Distribution::Lambertian(1.0));
+    let sol = radiosity::solve(&office(0.8, 0.6, 0.3), &[em], 0.2, 1e-4).unwrap();
+    let b = sol.balance();
+    let input = PI * w.area;
+    eprintln!("{b:?} input {input} iterations {}", sol.iterations);
+    assert!((b.direct - input).abs() < 1e-3 * input, "direct on the surfaces {} against π·A = {input}", b.direct);
+    assert!(b.error.abs() < 1e-3, "{b:?}");
+}
+
+#[test]
+fn black_room_white_ceiling_one_bounce() {
+    let w = Window::new(&paper_window(), [0.0, 0.0, 1.0]).unwrap();
+    let em = Emitter::new(w.clone(), Distribution::Lambertian(1.0 / PI));
+    let room = office(0.8, 0.0, 0.0);
+    for h in [0.2, 0.1] {
+        let sol = radiosity::solve(&room, &[em.clone()], h, 1e-4).unwrap();
+        for (spacing, margin) in [(0.5, 0.5), (0.5, 0.25), (0.55, 0.5), (0.6, 0.3)] {
+            let g = cfsrad::scene::Grid::work_plane(&cfsrad::scene::Room::leso(), 0.8, spacing, margin);
+            let pts = g.points();
+            let d: f64 = pts.iter().map(|p| sol.direct(*p, [0.0, 0.0, 1.0])).sum::<f64>() / pts.len() as f64;
+            let i: f64 = pts.iter().map(|p| sol.interreflected(*p, [0.0, 0.0, 1.0])).sum::<f64>() / pts.len() as f64;
+            eprintln!("h {h} grid {spacing}/{margin} ({} sensors): direct {d:.5} bounce {i:.5}", pts.len());
+        }
+    }
+}
+
+#[test]
+fn what_a_clear_pane_lets_in_lands_on_the_room_surfaces() {
+    // Σ over the room's cells of the direct light = the window's flux: τ × the flux through
+    // the opening for a clear diagonal pane (sun and CIE clear sky), the glass's own for
+    // Radiance glass (sky and sun beam).
+    let text = gensky(&["gensky", "3", "21", "12", "+s", "-a", "46.52", "-o", "-6.57", "-m", "-15"]);
+    let light = Daylight::parse(&text, "gensky").unwrap();
+    let w = Window::new(&paper_window(), [0.0, 0.0, 1.0]).unwrap();
+    let k = basis::standard(KLEMS_FULL);
+    let opening: f64 = cfsrad::reference::incident_irradiance(&w, &k, &light, SunSpread::Column, 0.25).iter().sum::<f64>() * w.area;
+    let pane = Emitter::matrix_window(w.clone(), &klems(true, 0.7), &light, SunSpread::Column);
+    let glass = Emitter::glass_window(w.clone(), cfsrad::scene::glass_transmissivity(0.78), &light);
+    for (name, em, want) in [("clear pane", pane, 0.7 * opening), ("glass", glass.clone(), glass.exitance(0.25) * w.area)] {
+        let sol = radiosity::solve(&office(0.8, 0.6, 0.3), &[em], 0.25, 1e-3).unwrap();
+        let got = sol.balance().direct;
+        eprintln!("{name}: on the surfaces {got:.2} W, let in {want:.2} W ({:.2e})", got / want - 1.0);
+        assert!((got - want).abs() < 1e-3 * want, "{name}: on the surfaces {got} W, let in {want} W");
+    }
+    // Glass lets in less than the opening's 0.78 at grazing sun and sky.
+    assert!(glass.exitance(0.25) * w.area < 0.78 * opening);
 }

@@ -298,6 +298,26 @@ impl Emitter {
         }
     }
 
+    /// The window's exitance into the room (W/m²): ∫ L(d) cosθ dω over the hemisphere (2×2
+    /// Gauss cells of `step_deg` in sin²θ and φ, exact per patch for a patch-wise output),
+    /// plus the beam's share. Times the area it is the flux the window lets in.
+    pub fn exitance(&self, step_deg: f64) -> f64 {
+        let beam = self.beam.as_ref().map_or(0.0, |(sun, tn)| {
+            let cw = -dot(sun.direction, self.window.normal());
+            if cw > 0.0 { sun.normal_irradiance() * glass_transmittance(*tn, cw) * cw } else { 0.0 }
+        });
+        let diffuse = match &self.dist {
+            Distribution::Lambertian(l) => std::f64::consts::PI * l,
+            Distribution::Patches { basis, radiance } => radiance.iter().zip(basis.proj_solid_angles()).map(|(l, w)| l * w).sum(),
+            Distribution::Glass { .. } => {
+                let hemi = Basis::new("hemisphere", &[(0.0, 1), (90.0, 0)]).expect("a valid basis");
+                // patch_integral looks toward −p: the light leaving along p comes from −p.
+                patch_integral(&self.window, &hemi, 0, step_deg, &|s| self.radiance(scale(s, -1.0)))
+            }
+        };
+        diffuse + beam
+    }
+
     /// Irradiance at `p` on a surface of unit normal `n` (the window's diffuse part by the
     /// view-factor integral, plus the beam where it falls).
     pub fn irradiance(&self, p: V3, n: V3) -> f64 {
@@ -306,15 +326,35 @@ impl Emitter {
 
     /// [`Emitter::irradiance`] with the convergence it reached.
     pub fn irradiance_converged(&self, p: V3, n: V3, q: Quadrature) -> Converged {
-        let mut beam = 0.0;
-        if let Some((sun, tn)) = &self.beam {
-            let s = sun.direction;
-            let cs = dot(n, s);
-            let cw = -dot(s, self.window.normal());
-            if cs > 0.0 && cw > 0.0 && self.window.hit(p, s).is_some() {
-                beam = sun.normal_irradiance() * glass_transmittance(*tn, cw) * cs;
-            }
+        let mut c = self.diffuse_irradiance(p, n, q);
+        c.value += self.beam_irradiance(p, n);
+        c
+    }
+
+    /// The sun's beam through plain glazing at `p` (0 where the window does not let it fall).
+    pub fn beam_irradiance(&self, p: V3, n: V3) -> f64 {
+        let Some((sun, tn)) = &self.beam else { return 0.0 };
+        let s = sun.direction;
+        let cs = dot(n, s);
+        let cw = -dot(s, self.window.normal());
+        if cs > 0.0 && cw > 0.0 && self.window.hit(p, s).is_some() {
+            sun.normal_irradiance() * glass_transmittance(*tn, cw) * cs
+        } else {
+            0.0
         }
+    }
+
+    /// The view-factor integral alone (no beam).
+    pub fn diffuse_irradiance(&self, p: V3, n: V3, q: Quadrature) -> Converged {
+        if let Distribution::Lambertian(l) = self.dist {
+            // Lambert's closed form for a polygon, clipped to the half-space the sensor faces;
+            // only the room side of the window emits.
+            if dot(sub(p, self.window.polygon[0]), self.window.normal()) <= 0.0 {
+                return Converged { value: 0.0, change: 0.0, n: 0 };
+            }
+            return Converged { value: l * super::projected_solid_angle(&self.window.polygon, p, n), change: 0.0, n: 0 };
+        }
+        let beam = 0.0;
         let mut k = q.n0.max(1);
         let mut prev = self.grid_integral(p, n, k);
         loop {

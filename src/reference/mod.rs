@@ -53,3 +53,43 @@ pub(crate) fn norm(a: V3) -> f64 {
 pub(crate) fn unit(a: V3) -> V3 {
     scale(a, 1.0 / norm(a))
 }
+
+/// Projected solid angle of a polygon seen from `p` facing `n` (Lambert), the polygon first
+/// clipped to the half-space in front of the sensor.
+pub fn projected_solid_angle(poly: &[V3], p: V3, n: V3) -> f64 {
+    let mut clipped: Vec<V3> = Vec::with_capacity(poly.len() + 2);
+    let side = |q: V3| dot(sub(q, p), n);
+    let all_front = poly.iter().all(|q| side(*q) >= 0.0);
+    let src: Vec<V3> = if all_front {
+        poly.to_vec()
+    } else {
+        for k in 0..poly.len() {
+            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+            let (sa, sb) = (side(a), side(b));
+            if sa >= 0.0 {
+                clipped.push(a);
+            }
+            if (sa >= 0.0) != (sb >= 0.0) {
+                let t = sa / (sa - sb);
+                clipped.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])]);
+            }
+        }
+        if clipped.len() < 3 {
+            return 0.0;
+        }
+        clipped
+    };
+    let mut s = 0.0;
+    for k in 0..src.len() {
+        let (a, b) = (sub(src[k], p), sub(src[(k + 1) % src.len()], p));
+        let c = cross(a, b);
+        let cn = norm(c);
+        if cn < 1e-300 {
+            continue;
+        }
+        let beta = cn.atan2(dot(a, b));
+        s += beta * dot(n, c) / cn;
+    }
+    0.5 * s.abs()
+}
+
