@@ -3,6 +3,7 @@
 //! Upstream Radiance is driven as released programs ([`engine`]); everything else —
 //! angle bases, BSDF matrices, the IEA 21 converter, the BSDF mode of mkillum — is here.
 
+pub mod annual;
 pub mod basis;
 pub mod bench;
 pub mod bsdf;

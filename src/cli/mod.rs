@@ -1,5 +1,6 @@
 //! The `cfsrad` command line: one module per subcommand, each with its `Args` and `run`.
 
+pub mod annual;
 pub mod bench;
 pub mod check;
 pub mod convert;
@@ -20,6 +21,8 @@ pub struct Cli {
 pub enum Command {
     /// The paper's LESO office end to end: synthetic Lumitop data -> XML -> mkillum -> renderings.
     Demo(demo::Args),
+    /// A year of daylight through the CFS from a weather file (EPW or WEA).
+    Annual(annual::Args),
     /// Find, install or check the upstream Radiance engine.
     Engine(engine::Args),
     /// Measurements against a baseline from the same run.
@@ -38,6 +41,7 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     let r = match cli.command {
         Command::Demo(a) => demo::run(a),
+        Command::Annual(a) => annual::run(a),
         Command::Engine(a) => engine::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Check(a) => check::run(a),

@@ -1,0 +1,231 @@
+//! Daylight-coefficient matrices by upstream rcontrib, binned by our own patch functions:
+//! D (window incident patch ← Reinhart sky patch, from points on the window's exterior
+//! side), V (sensor ← window outgoing patch, the window as a glow receiver binned by the
+//! matrix's own rows), and the plain glazing's sky coefficients (sensor ← sky patch).
+
+use std::path::Path;
+
+use anyhow::{Context, bail};
+use rand::{Rng, SeedableRng};
+
+use crate::basis::Basis;
+use crate::engine::Engine;
+use crate::radiance::Run;
+use crate::radiance::rtrace::{Ray, Rtrace};
+
+/// A dense row-major matrix of f32.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mat {
+    pub rows: usize,
+    pub cols: usize,
+    pub v: Vec<f32>,
+}
+
+impl Mat {
+    pub fn zeros(rows: usize, cols: usize) -> Mat {
+        Mat { rows, cols, v: vec![0.0; rows * cols] }
+    }
+    pub fn at(&self, r: usize, c: usize) -> f32 {
+        self.v[r * self.cols + c]
+    }
+    pub fn set(&mut self, r: usize, c: usize, x: f32) {
+        self.v[r * self.cols + c] = x;
+    }
+}
+
+/// The BSDF frame of a façade window at y = 0 whose room is on +y, up = +Z
+/// (conventions.md §1): x = −X, y = +Z, z = +Y.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame {
+    pub x: [f64; 3],
+    pub y: [f64; 3],
+    pub z: [f64; 3],
+}
+
+impl Frame {
+    pub const FACADE: Frame = Frame { x: [-1.0, 0.0, 0.0], y: [0.0, 0.0, 1.0], z: [0.0, 1.0, 0.0] };
+    pub fn to_world(&self, b: [f64; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|k| b[0] * self.x[k] + b[1] * self.y[k] + b[2] * self.z[k])
+    }
+    pub fn to_bsdf(&self, w: [f64; 3]) -> [f64; 3] {
+        let d = |a: [f64; 3]| a[0] * w[0] + a[1] * w[1] + a[2] * w[2];
+        [d(self.x), d(self.y), d(self.z)]
+    }
+}
+
+/// Jittered points on the rectangle x in [x0, x1], z in [z0, z1] at y.
+pub fn window_points(x0: f64, x1: f64, z0: f64, z1: f64, y: f64, n: usize, rng: &mut impl Rng) -> Vec<[f64; 3]> {
+    let nx = ((n as f64 * (x1 - x0) / (z1 - z0)).sqrt().round() as usize).clamp(1, n);
+    let nz = n.div_ceil(nx);
+    let mut p = Vec::with_capacity(nx * nz);
+    for a in 0..nx {
+        for c in 0..nz {
+            let u = (a as f64 + rng.r#gen::<f64>()) / nx as f64;
+            let w = (c as f64 + rng.r#gen::<f64>()) / nz as f64;
+            p.push([x0 + u * (x1 - x0), y, z0 + w * (z1 - z0)]);
+        }
+    }
+    p
+}
+
+fn floats(bytes: &[u8]) -> Vec<f32> {
+    bytes.chunks_exact(4).map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]])).collect()
+}
+
+/// The Reinhart binning arguments (ground = bin 0, as gendaymtx orders its rows).
+pub fn reinhart_args(mf: u32) -> Vec<String> {
+    ["-f", "reinhartb.cal", "-p"].iter().map(|s| s.to_string()).chain([format!("MF={mf}")]).chain(
+        ["-bn", "Nrbins+1", "-b", "rbin+1", "-m", "skyglow"].iter().map(|s| s.to_string()),
+    ).collect()
+}
+
+/// D: irradiance on the window from each incident patch (the matrix's columns, propagation
+/// directions into the room) per unit radiance of each Reinhart patch. `rays` per patch from
+/// jittered points 5 mm outside the window, directions uniform in projected solid angle in
+/// the patch, so that D = Ω_proj(i) × the mean of rcontrib's coefficients.
+#[allow(clippy::too_many_arguments)]
+pub fn incident_matrix(
+    engine: &Engine,
+    octree: &Path,
+    cwd: &Path,
+    win: (f64, f64, f64, f64),
+    cols: &Basis,
+    mf: u32,
+    rays: usize,
+    seed: u64,
+) -> anyhow::Result<Mat> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let f = Frame::FACADE;
+    let mut input = String::with_capacity(cols.len() * rays * 60);
+    let mut n = 0;
+    for i in 0..cols.len() {
+        let pts = window_points(win.0, win.1, win.2, win.3, -0.005, rays, &mut rng);
+        n = pts.len();
+        for p in &pts {
+            let d = f.to_world(cols.sample(i, rng.r#gen(), rng.r#gen()));
+            input.push_str(&format!("{} {} {} {} {} {}\n", p[0], p[1], p[2], -d[0], -d[1], -d[2]));
+        }
+    }
+    let out = Run::new(engine, "rcontrib")
+        .args(["-h", "-faf", "-u-", "-ab", "1", "-ad", "256", "-lw", "1e-4", "-c"])
+        .arg(n.to_string())
+        .args(reinhart_args(mf))
+        .arg(octree)
+        .cwd(cwd)
+        .output(Some(input.as_bytes()))
+        .context("rcontrib for the window's incident matrix D")?;
+    let np = super::sky::reinhart_patches(mf);
+    let v = floats(&out.stdout);
+    if v.len() != cols.len() * np * 3 {
+        bail!("rcontrib wrote {} floats for D, expected {} × {np} × 3: {}", v.len(), cols.len(), out.stderr.trim());
+    }
+    let mut d = Mat::zeros(cols.len(), np);
+    for i in 0..cols.len() {
+        let w = cols.proj_solid_angle(i) as f32;
+        for p in 0..np {
+            let c = &v[(i * np + p) * 3..][..3];
+            d.set(i, p, w * (0.265 * c[0] + 0.670 * c[1] + 0.065 * c[2]));
+        }
+    }
+    Ok(d)
+}
+
+/// The patch-index function of the window's outgoing basis as rcontrib's bin: our own
+/// `cf_patch` (mkillum's output `.cal`) of −D in the window's BSDF frame.
+pub fn bins_cal(rows: &Basis) -> String {
+    let f = Frame::FACADE;
+    let comp = |a: [f64; 3]| format!("-(Dx*{}+Dy*{}+Dz*{})", a[0], a[1], a[2]);
+    format!(
+        "{}\ncf_bin = cf_patch({}, {}, {});\n",
+        crate::mkillum::output::cal_text(rows),
+        comp(f.x),
+        comp(f.y),
+        comp(f.z)
+    )
+}
+
+/// What one sensor run gives: V (sensor ← outgoing patch, irradiance per unit radiance)
+/// and the plain glazing's sky coefficients (sensor ← Reinhart patch).
+pub struct SensorMatrices {
+    pub v: Mat,
+    pub sky: Mat,
+}
+
+/// rcontrib -I+ from the sensors with the CFS window as the glow `cfs_glow` and the sky as
+/// `skyglow`: both matrices in one run.
+#[allow(clippy::too_many_arguments)]
+pub fn sensor_matrices(
+    engine: &Engine,
+    octree: &Path,
+    cwd: &Path,
+    sensors: &[[f64; 6]],
+    rows: &Basis,
+    mf: u32,
+    ab: u32,
+    ad: u32,
+) -> anyhow::Result<SensorMatrices> {
+    let cal = cwd.join("cfs_bins.cal");
+    crate::fsutil::write_bytes_atomic(&cal, bins_cal(rows).as_bytes()).with_context(|| format!("writing {}", cal.display()))?;
+    let mut input = String::new();
+    for s in sensors {
+        input.push_str(&format!("{} {} {} {} {} {}\n", s[0], s[1], s[2], s[3], s[4], s[5]));
+    }
+    let out = Run::new(engine, "rcontrib")
+        .args(["-h", "-faf", "-u-", "-I+", "-ab"])
+        .arg(ab.to_string())
+        .arg("-ad")
+        .arg(ad.to_string())
+        .args(["-lw", &format!("{}", 0.5 / ad as f64), "-f", "cfs_bins.cal", "-bn"])
+        .arg(rows.len().to_string())
+        .args(["-b", "cf_bin", "-m", "cfs_glow"])
+        .args(reinhart_args(mf))
+        .arg(octree)
+        .cwd(cwd)
+        .search(cwd)
+        .output(Some(input.as_bytes()))
+        .context("rcontrib for the sensor matrices V and the plain glazing's coefficients")?;
+    let np = super::sky::reinhart_patches(mf);
+    let no = rows.len();
+    let per = (no + np) * 3;
+    let v = floats(&out.stdout);
+    if v.len() != sensors.len() * per {
+        bail!("rcontrib wrote {} floats, expected {} sensors × ({no} + {np}) × 3: {}", v.len(), sensors.len(), out.stderr.trim());
+    }
+    let mut vm = Mat::zeros(sensors.len(), no);
+    let mut sm = Mat::zeros(sensors.len(), np);
+    let grey = |c: &[f32]| 0.265 * c[0] + 0.670 * c[1] + 0.065 * c[2];
+    for s in 0..sensors.len() {
+        let r = &v[s * per..][..per];
+        for o in 0..no {
+            vm.set(s, o, grey(&r[o * 3..o * 3 + 3]));
+        }
+        for p in 0..np {
+            sm.set(s, p, grey(&r[(no + p) * 3..][..3]));
+        }
+    }
+    Ok(SensorMatrices { v: vm, sky: sm })
+}
+
+/// The share of the window not shadowed from each sun (by anything outside: rays from `n`
+/// points on the exterior side toward the sun reach the sky glow of radiance 1 or not).
+pub fn sun_visible(
+    engine: &Engine,
+    octree: &Path,
+    cwd: &Path,
+    win: (f64, f64, f64, f64),
+    suns: &[[f64; 3]],
+    n: usize,
+) -> anyhow::Result<Vec<f64>> {
+    if suns.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let pts = window_points(win.0, win.1, win.2, win.3, -0.005, n, &mut rng);
+    let rays: Vec<Ray> = suns.iter().flat_map(|s| pts.iter().map(move |p| Ray::new(*p, *s))).collect();
+    let v = Rtrace::new(octree)
+        .options(crate::radiance::RenderOptions { ab: Some(0), ..Default::default() })
+        .cwd(cwd)
+        .run(engine, &rays)
+        .context("rtrace for the sun's shadowing of the window")?;
+    Ok(v.chunks(pts.len()).map(|c| c.iter().map(|x| (x[1] as f64).clamp(0.0, 1.0)).sum::<f64>() / pts.len() as f64).collect())
+}

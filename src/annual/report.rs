@@ -1,0 +1,125 @@
+//! `report.html` and its PNGs: the year as a day × hour map per method, the DA map on the
+//! floor plan, the check hours method by method, timing.
+
+use std::path::Path;
+
+use anyhow::Context;
+use serde_json::Value;
+
+use super::metrics::{self, Hourly};
+use super::office::Office;
+use super::weather::Weather;
+use super::{METHODS, Year};
+use crate::picture::{FalseColor, GridMap, Unit, write_grid_falsecolor};
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+fn num(v: &Value, d: usize) -> String {
+    v.as_f64().map(|x| format!("{x:.d$}")).unwrap_or_else(|| "–".into())
+}
+
+/// Writes the PNGs and report.html into `out`.
+pub fn write(out: &Path, v: &Value, w: &Weather, office: &Office, years: &[Year]) -> anyhow::Result<()> {
+    let fig = out.join("figures");
+    std::fs::create_dir_all(&fig)?;
+    let ns = office.grid.nx * office.grid.ny;
+    let nh = w.hours.len();
+    // Day columns in the order of the file.
+    let mut days: Vec<(u32, u32)> = Vec::new();
+    for h in &w.hours {
+        if days.last() != Some(&(h.month, h.day)) {
+            days.push((h.month, h.day));
+        }
+    }
+    let mut h = String::from("<!doctype html><meta charset=\"utf-8\"><title>cfsrad annual</title>\n<style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}.warn{background:#fee;padding:6px}</style>\n");
+    h += "<h1>A year of daylight through the CFS</h1>\n";
+    let site = &v["site"];
+    h += &format!(
+        "<p>Weather: <code>{}</code> — site {} (latitude {}°, longitude {}° east, UTC{:+}), {} hours, {} work-plane sensors.</p>\n",
+        esc(v["weather"].as_str().unwrap_or("")),
+        esc(site["name"].as_str().unwrap_or("")),
+        num(&site["latitude"], 2),
+        num(&site["longitude_east"], 2),
+        site["timezone_hours"].as_f64().unwrap_or(0.0),
+        nh,
+        ns
+    );
+    if v["cfs"]["synthetic"].as_bool() == Some(true) {
+        h += &format!("<p class=\"warn\"><b>Synthetic sample.</b> {}</p>\n", esc(v["cfs"]["description"].as_str().unwrap_or("")));
+    } else {
+        h += &format!("<p>CFS: {}</p>\n", esc(v["cfs"]["description"].as_str().unwrap_or("")));
+    }
+    h += "<h2>Metrics and timing</h2>\n<table><tr><th>method</th><th>DA mean %</th><th>sDA %</th><th>UDI mean %</th><th>ASE %</th><th>check-hour RMS (sunny)</th><th>(overcast)</th><th>wall s</th><th>CPU s</th></tr>\n";
+    let checks = v["check_hours"].as_array().cloned().unwrap_or_default();
+    let rms = |m: &str, sunny: bool| -> String {
+        let e: Vec<f64> = checks.iter().filter(|c| c["sunny"].as_bool() == Some(sunny)).filter_map(|c| c["rmse_rel"][m].as_f64()).collect();
+        if e.is_empty() { "–".into() } else { format!("{:.1} %", 100.0 * (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()) }
+    };
+    for m in METHODS {
+        let r = &v["methods"][m];
+        h += &format!(
+            "<tr><td>{m}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            num(&r["DA_mean"], 1),
+            num(&r["sDA"], 1),
+            num(&r["UDI_mean"], 1),
+            num(&r["ASE"], 1),
+            rms(m, true),
+            rms(m, false),
+            num(&r["wall_s"], 1),
+            num(&r["cpu_s"], 1)
+        );
+    }
+    h += "</table>\n<p>Wall and CPU time of each method include the shared steps (skies, suns, the plain glazing's coefficients); CPU time counts the upstream programs run.</p>\n";
+    if let Some(s) = v["speed"].as_object() {
+        h += &format!(
+            "<p>Time step ({} sensors × {} inner × {} hours): ours {:.3} s (grey), {:.3} s (three channels); dctimestep on the same matrices {:.3} s.</p>\n",
+            s["sensors"], s["inner"], s["hours"],
+            s["ours_grey_s"].as_f64().unwrap_or(0.0),
+            s["ours_rgb_s"].as_f64().unwrap_or(0.0),
+            s["dctimestep_s"].as_f64().unwrap_or(0.0)
+        );
+    }
+    h += "<h2>The year, mean work-plane illuminance (day × hour)</h2>\n";
+    for (m, y) in METHODS.iter().zip(years) {
+        let mut vals = vec![0.0; days.len() * 24];
+        for (k, hr) in w.hours.iter().enumerate() {
+            let d = days.iter().position(|x| *x == (hr.month, hr.day)).unwrap_or(0);
+            let row = (hr.hour.clamp(1, 24) - 1) as usize;
+            let mean = (0..ns).map(|s| y.lux[s * nh + k] as f64).sum::<f64>() / ns as f64;
+            vals[row * days.len() + d] = mean;
+        }
+        let name = format!("year_{m}.png");
+        let fc = FalseColor { unit: Unit::Lux, max: Some(3000.0), decades: 0, steps: 6, title: format!("{m}: lux") };
+        let gm = GridMap { values: &vals, nx: days.len(), ny: 24, cell: if days.len() > 100 { 4 } else { 12 }, caption: Some("days left to right, hours 1–24 top to bottom".into()), numbers: false };
+        write_grid_falsecolor(&fig.join(&name), &gm, &fc).with_context(|| format!("drawing {name}"))?;
+        h += &format!("<h3>{m}</h3><img src=\"figures/{name}\">\n");
+    }
+    h += "<h2>Daylight autonomy on the floor plan (300 lx, 8–18 h)</h2>\n";
+    for (m, y) in METHODS.iter().zip(years) {
+        let da = metrics::da(&Hourly { sensors: ns, hours: &w.hours, lux: &y.lux });
+        let name = format!("da_{m}.png");
+        let fc = FalseColor { unit: Unit::Lux, max: Some(100.0), decades: 0, steps: 5, title: format!("{m}: DA %") };
+        let gm = GridMap { values: &da, nx: office.grid.nx, ny: office.grid.ny, cell: 40, caption: Some("window (south) at the top".into()), numbers: true };
+        write_grid_falsecolor(&fig.join(&name), &gm, &fc).with_context(|| format!("drawing {name}"))?;
+        h += &format!("<img src=\"figures/{name}\" alt=\"{m}\"> ");
+    }
+    h += "\n<h2>Check hours</h2>\n<p>Truth: our mkillum on that hour's gendaylit sky, then rtrace (settings in annual.json). Mean work-plane lux and relative RMS error per method.</p>\n<table><tr><th>date</th><th>hour</th><th>sun</th><th>truth lux</th>";
+    for m in METHODS {
+        h += &format!("<th>{m} lux</th><th>{m} RMS</th>");
+    }
+    h += "</tr>\n";
+    for c in &checks {
+        h += &format!("<tr><td>{}/{}</td><td>{}</td><td>{}</td><td>{}</td>", c["month"], c["day"], c["hour"], if c["sunny"].as_bool() == Some(true) { "yes" } else { "no" }, num(&c["truth_mean_lux"], 0));
+        for m in METHODS {
+            h += &format!("<td>{}</td><td>{:.1} %</td>", num(&c["mean_lux"][m], 0), 100.0 * c["rmse_rel"][m].as_f64().unwrap_or(f64::NAN));
+        }
+        h += "</tr>\n";
+    }
+    h += "</table>\n";
+    // The check hours sensor by sensor for the first sunny one, per method.
+    h += "<p>Method, assumptions and measured figures: docs/annual.md.</p>\n";
+    crate::fsutil::write_bytes_atomic(&out.join("report.html"), h.as_bytes()).with_context(|| format!("writing {}", out.join("report.html").display()))?;
+    Ok(())
+}

@@ -1,0 +1,32 @@
+//! `cfsrad annual`: a year of daylight through the CFS from a weather file (see `annual`).
+
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Weather file: EnergyPlus .epw or Radiance .wea.
+    #[arg(long)]
+    pub weather: PathBuf,
+    /// The CFS as a BSDF XML file (default: the demo's synthetic sample, not measured).
+    #[arg(long)]
+    pub xml: Option<PathBuf>,
+    /// Fewer sensors, coarser sky, fewer check hours: minutes.
+    #[arg(long)]
+    pub quick: bool,
+    /// Also time the 8760-hour time step against upstream dctimestep.
+    #[arg(long)]
+    pub bench: bool,
+    /// Output directory.
+    #[arg(long, default_value = "annual-out")]
+    pub out: PathBuf,
+}
+
+pub fn run(a: Args) -> anyhow::Result<i32> {
+    let v = crate::annual::run(&crate::annual::Options { weather: a.weather, xml: a.xml, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: None })?;
+    for m in crate::annual::METHODS {
+        let r = &v["methods"][m];
+        eprintln!("{m:>12}: DA {:.1} %  sDA {:.1} %  UDI {:.1} %  ASE {:.1} %  ({:.0} s)", r["DA_mean"].as_f64().unwrap_or(0.0), r["sDA"].as_f64().unwrap_or(0.0), r["UDI_mean"].as_f64().unwrap_or(0.0), r["ASE"].as_f64().unwrap_or(0.0), r["wall_s"].as_f64().unwrap_or(0.0));
+    }
+    eprintln!("report: {}", a.out.join("report.html").display());
+    Ok(0)
+}
