@@ -229,3 +229,34 @@ pub fn sun_visible(
         .context("rtrace for the sun's shadowing of the window")?;
     Ok(v.chunks(pts.len()).map(|c| c.iter().map(|x| (x[1] as f64).clamp(0.0, 1.0)).sum::<f64>() / pts.len() as f64).collect())
 }
+
+/// The sun straight through the plain glazing, hour by hour: rtrace from every sensor
+/// toward each sun in `octree` (the room, its glazing, the CFS opening closed, the sky a
+/// glow of radiance 1), so the value is the glazing's transmittance along that path (0
+/// where a wall is in the way). Returns sensor × sun, times cos(sensor normal, sun).
+pub fn sun_through_glazing(
+    engine: &Engine,
+    octree: &Path,
+    cwd: &Path,
+    sensors: &[[f64; 6]],
+    suns: &[[f64; 3]],
+) -> anyhow::Result<Mat> {
+    let mut m = Mat::zeros(sensors.len(), suns.len());
+    if suns.is_empty() {
+        return Ok(m);
+    }
+    let rays: Vec<Ray> = sensors.iter().flat_map(|s| suns.iter().map(move |d| Ray::new([s[0], s[1], s[2]], *d))).collect();
+    let v = Rtrace::new(octree)
+        .options(crate::radiance::RenderOptions { ab: Some(0), ..Default::default() })
+        .cwd(cwd)
+        .run(engine, &rays)
+        .context("rtrace for the sun through the plain glazing")?;
+    for (s, sen) in sensors.iter().enumerate() {
+        for (k, d) in suns.iter().enumerate() {
+            let cos = (sen[3] * d[0] + sen[4] * d[1] + sen[5] * d[2]).max(0.0);
+            let c = v[s * suns.len() + k];
+            m.set(s, k, (cos * (0.265 * c[0] as f64 + 0.670 * c[1] as f64 + 0.065 * c[2] as f64)) as f32);
+        }
+    }
+    Ok(m)
+}

@@ -238,8 +238,31 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
     let smd = dc::sensor_matrices(engine, &oct, &work, &sensors, &t.rows, st.mf, 1, st.ad)?;
     let sky_s_m = to_mat(np, nh, &sky_s.values);
     let sky_d_m = to_mat(np, nh, &sky_d.values);
-    let plain = timestep::product(&sm.sky, &add(&sky_s_m, &sky_d_m));
-    let plain_direct = timestep::product(&smd.sky, &sky_d_m);
+    // The sun straight through the plain glazing at its true position (exact), and the
+    // plain glazing's light by daylight coefficients: the sky, and the sun's interreflected
+    // part (all of the sun's patches minus what the sensors see of them directly).
+    write(&work.join("closed.rad"), &office.closed_text())?;
+    let oct_closed = work.join("closed.oct");
+    crate::radiance::oconv::Oconv::new().input(&room_rad).input(work.join("closed.rad")).cwd(&work).build(engine, &oct_closed)?;
+    let through = dc::sun_through_glazing(engine, &oct_closed, &work, &sensors, &sun_dirs)?;
+    let mut plain_sun = Mat::zeros(ns, nh);
+    {
+        let mut k = 0;
+        for (h, sn) in suns.iter().enumerate() {
+            let Some(sn) = sn else { continue };
+            for s in 0..ns {
+                plain_sun.set(s, h, through.at(s, k) * sn.normal_irradiance() as f32);
+            }
+            k += 1;
+        }
+    }
+    let c_indirect = Mat { rows: ns, cols: np, v: sm.sky.v.iter().zip(&smd.sky.v).map(|(a, b)| (a - b).max(0.0)).collect() };
+    // Plain glazing per method: smeared sun (three-phase), exact direct sun (the others).
+    let plain_smeared = timestep::product(&sm.sky, &add(&sky_s_m, &sky_d_m));
+    let plain_exact = add(&add(&timestep::product(&sm.sky, &sky_s_m), &timestep::product(&c_indirect, &sky_d_m)), &plain_sun);
+    let plain_direct_smeared = timestep::product(&smd.sky, &sky_d_m);
+    let kl = crate::basis::standard(crate::basis::KLEMS_FULL);
+    let smd_k = dc::sensor_matrices(engine, &oct, &work, &sensors, &kl, st.mf, 1, st.ad)?;
     let (shared_wall, shared_cpu) = shared.read();
 
     let mut years: Vec<Year> = Vec::new();
@@ -254,12 +277,14 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         let vtd = timestep::product(&vt, &d);
         let esun = sun_columns(&t.cols, &suns, &visible);
         // One product for the year: [V·T·D + C | V·T | C] · [s; e_sun; d].
-        let a = timestep::hcat(&[&add(&vtd, &sm.sky), &vt, &sm.sky]);
+        // One product for the year: [V·T·D + C | V·T | C − C_direct] · [s; e_sun; d], plus the
+        // sun straight through the plain glazing.
+        let a = timestep::hcat(&[&add(&vtd, &sm.sky), &vt, &c_indirect]);
         let b = timestep::vcat(&[&sky_s_m, &esun, &sky_d_m]);
-        let mut e = timestep::product(&a, &b);
+        let mut e = add(&timestep::product(&a, &b), &plain_sun);
         scale(&mut e, EFFICACY);
-        let vtd_dir = timestep::product(&smd.v, &tm);
-        let mut direct = add(&timestep::product(&vtd_dir, &esun), &plain_direct);
+        let vt_dir = timestep::product(&smd.v, &tm);
+        let mut direct = add(&timestep::product(&vt_dir, &esun), &plain_sun);
         scale(&mut direct, EFFICACY);
         if opts.bench {
             speed = Some(timestep::measure(engine, &work, &a, &b)?);
@@ -278,28 +303,31 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         let (v, d) = threephase::matrices(engine, &tp_dir, &room_rad, &office.upper.vertices(), &sensors, st.mf, st.ab, st.ad, st.d_rays as u32 * 20)?;
         let full = add(&sky_s_m, &sky_d_m);
         let cfs_part = threephase::dctimestep(engine, &tp_dir, &v, &klems_xml, &d, &full)?;
-        let mut e = add(&cfs_part, &plain);
+        let mut e = add(&cfs_part, &plain_smeared);
         scale(&mut e, EFFICACY);
         let (wall, cpu) = c.read();
-        let split = Clock::start();
-        // Direct sun for ASE: the same matrices at -ab 1 are not made upstream-style here; the
-        // sun's own part with the direct-view V.
-        let esun_k = sun_columns_patch(&tk.cols, &suns, &visible);
-        let vt = timestep::product(&v, &t_mat(&tk));
-        let mut direct = add(&timestep::product(&vt, &esun_k), &plain_direct);
+        // ASE's direct sun, the same way for both: what the sensors see of the window
+        // (V at -ab 1, Klems rows) through the Klems matrix, and of the plain glazing.
+        let tkm = t_mat(&tk);
+        let vt_dir = timestep::product(&smd_k.v, &tkm);
+        let mut direct = add(&timestep::product(&timestep::product(&vt_dir, &d), &sky_d_m), &plain_direct_smeared);
         scale(&mut direct, EFFICACY);
-        let (w2, c2) = split.read();
-        years.push(Year { lux: e.v, direct: direct.v.clone(), wall_s: wall + shared_wall, cpu_s: cpu + shared_cpu });
+        years.push(Year { lux: e.v, direct: direct.v, wall_s: wall + shared_wall, cpu_s: cpu + shared_cpu });
 
-        // Five-phase-style: the sky part of three-phase without the sun, the sun at its true
-        // position in its Klems column (a sun matrix of one sun per hour), plain glazing alike.
+        // Five-phase-style: the sky part of three-phase without the sun; the sun at its true
+        // position in its Klems column (a sun matrix of one sun per hour) through V·T; the
+        // plain glazing's direct sun exact, as cfsrad's.
         let c5 = Clock::start();
         let sky_part = threephase::dctimestep(engine, &tp_dir, &v, &klems_xml, &d, &sky_s_m)?;
+        let esun_k = sun_columns_patch(&tk.cols, &suns, &visible);
+        let vt = timestep::product(&v, &tkm);
         let sun_part = timestep::product(&vt, &esun_k);
-        let mut e5 = add(&add(&sky_part, &sun_part), &plain);
+        let mut e5 = add(&add(&sky_part, &sun_part), &plain_exact);
         scale(&mut e5, EFFICACY);
+        let mut direct5 = add(&timestep::product(&vt_dir, &esun_k), &plain_sun);
+        scale(&mut direct5, EFFICACY);
         let (w5, c5v) = c5.read();
-        years.push(Year { lux: e5.v, direct: direct.v, wall_s: wall + w2 + w5 + shared_wall, cpu_s: cpu + c2 + c5v + shared_cpu });
+        years.push(Year { lux: e5.v, direct: direct5.v, wall_s: wall + w5 + shared_wall, cpu_s: cpu + c5v + shared_cpu });
     }
 
     // Check hours: the truth, and each method's error.

@@ -56,6 +56,16 @@ impl Office {
         s + "\n" + SKY_GLOW
     }
 
+    /// The CFS opening closed by a black surface and the sky as `skyglow` (for the sun
+    /// through the plain glazing alone).
+    pub fn closed_text(&self) -> String {
+        let mut s = String::from("void plastic cfs_black\n0\n0\n5 0 0 0 0 0\n\ncfs_black polygon cfs_closed\n0\n0\n12\n");
+        for v in self.upper.vertices() {
+            s += &format!("  {} {} {}\n", v[0], v[1], v[2]);
+        }
+        s + "\n" + SKY_GLOW
+    }
+
     /// `cfs.rad`: the CFS surface with its `#@mkillum` line, `d=` naming `xml_name` beside it.
     pub fn cfs_text(&self, xml_name: &str, samples: u32) -> String {
         let st = MkillumSettings { samples, extra: vec!["x=i".into()], ..Default::default() };
