@@ -69,3 +69,89 @@ fn bad_weather_says_file_line_and_what() {
     let e = weather::read(&p).unwrap_err().to_string();
     assert!(e.contains("z.wea:5:") && e.contains("direct_normal"), "{e}");
 }
+
+/// Two days at Lausanne (a clear 21 March, an overcast 22 March) through the whole
+/// pipeline at small settings: the output contract, night = 0, and the check hours
+/// against the ray-traced truth of that hour's own sky.
+#[test]
+fn few_days_contract_and_physics() {
+    use cfsrad::annual::{METHODS, Options, Settings};
+    let d = tempfile::tempdir().unwrap();
+    let epw = write(d.path(), "two.epw", &weather::synthetic_epw(&site(), &[(3, 21), (3, 22)]));
+    let out = d.path().join("out");
+    let st = Settings {
+        mf: 1,
+        spacing: 1.0,
+        ab: 3,
+        ad: 1024,
+        d_rays: 64,
+        sunny_checks: 1,
+        overcast_checks: 1,
+        truth_samples: 400,
+        truth_ab: 3,
+        truth_ad: 512,
+    };
+    let v = cfsrad::annual::run(&Options { weather: epw, xml: None, quick: true, out: out.clone(), bench: false, settings: Some(st) }).unwrap();
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("annual.json")).unwrap()).unwrap();
+    assert_eq!(j["methods"].as_object().unwrap().len(), v["methods"].as_object().unwrap().len());
+    assert_eq!(j["site"]["longitude_east"], 6.57);
+    assert_eq!(j["site"]["timezone_hours"], 1.0);
+    assert_eq!(j["site"]["latitude"], 46.52);
+    assert!(j["site"]["name"].is_string());
+    assert_eq!(j["hours"], 48);
+    let ns = j["sensors"].as_u64().unwrap() as usize;
+    assert!(ns >= 4);
+    for m in METHODS {
+        for k in ["DA_mean", "sDA", "UDI_mean", "ASE", "wall_s", "cpu_s"] {
+            let x = j["methods"][m][k].as_f64().unwrap_or_else(|| panic!("{m}.{k}"));
+            assert!(x >= 0.0 && x.is_finite());
+        }
+        let csv = std::fs::read_to_string(out.join(m).join("hourly.csv")).unwrap();
+        let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+        let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        assert_eq!(&head[..4], &["month", "day", "hour", "s0"]);
+        assert_eq!(head.len(), 3 + ns);
+        assert_eq!(rows.len(), 48);
+        for r in &rows {
+            let (h, vals) = (r[2], &r[3..]);
+            // Night: synthetic days have light only between 6:30 and 17:30.
+            if !(7.0..=18.0).contains(&h) {
+                assert!(vals.iter().all(|&x| x == 0.0), "{m}: light at night, hour {h}: {vals:?}");
+            }
+            if h == 13.0 {
+                assert!(vals.iter().all(|&x| x > 50.0), "{m}: noon too dark: {vals:?}");
+            }
+        }
+    }
+    let pts = std::fs::read_to_string(out.join("sensors.pts")).unwrap();
+    assert_eq!(pts.lines().count(), ns);
+    assert!(pts.lines().all(|l| l.split_whitespace().count() == 6));
+    let cfs = std::fs::read_to_string(out.join("scene/cfs.rad")).unwrap();
+    assert!(cfs.starts_with("#@mkillum") && cfs.contains("d=./cfs.xml"), "{cfs}");
+    assert!(out.join("scene/cfs.xml").is_file() && out.join("scene/room.rad").is_file());
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    for m in METHODS {
+        assert!(html.contains(&format!("figures/year_{m}.png")) && out.join(format!("figures/year_{m}.png")).is_file());
+        assert!(out.join(format!("figures/da_{m}.png")).is_file());
+    }
+    // Check hours against the truth (our mkillum + rtrace on that hour's gendaylit sky).
+    let checks = j["check_hours"].as_array().unwrap();
+    assert_eq!(checks.len(), 2, "{checks:?}");
+    for c in checks {
+        for k in ["month", "day", "hour", "truth_mean_lux"] {
+            assert!(c[k].is_number(), "{k}");
+        }
+        for m in METHODS {
+            assert!(c["rmse_rel"][m].is_number());
+        }
+        let e = c["rmse_rel"]["cfsrad"].as_f64().unwrap();
+        let tol = if c["sunny"].as_bool().unwrap() { TOL_SUNNY } else { TOL_OVERCAST };
+        assert!(e < tol, "cfsrad at {}/{} {}h: {:.1} % RMS from the truth (allowed {:.0} %)", c["month"], c["day"], c["hour"], e * 100.0, tol * 100.0);
+    }
+}
+
+/// Relative RMS over the sensors between cfsrad and the ray-traced truth. Both sides are
+/// Monte Carlo at these small settings (-ad 1024 / 512, s=400); the spread measured over
+/// seeds is given in docs/annual.md.
+const TOL_OVERCAST: f64 = 0.10;
+const TOL_SUNNY: f64 = 0.10;
