@@ -339,10 +339,12 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         let truth_v = &tr[k];
         let mut per = serde_json::Map::new();
         let mut values = serde_json::Map::new();
+        let mut sensor_values = serde_json::Map::new();
         for (m, y) in METHODS.iter().zip(&years) {
             let v: Vec<f64> = (0..ns).map(|s| y.lux[s * nh + h] as f64).collect();
             per.insert(m.to_string(), json!(metrics::rmse_rel(&v, truth_v)));
             values.insert(m.to_string(), json!(v.iter().sum::<f64>() / ns as f64));
+            sensor_values.insert(m.to_string(), json!(v));
         }
         check_json.push(json!({
             "month": hr.month, "day": hr.day, "hour": hr.hour,
@@ -351,6 +353,7 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
             "rmse_rel": per,
             "mean_lux": values,
             "truth_lux": truth_v,
+            "values": sensor_values,
         }));
     }
 

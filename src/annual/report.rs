@@ -118,8 +118,86 @@ pub fn write(out: &Path, v: &Value, w: &Weather, office: &Office, years: &[Year]
         h += "</tr>\n";
     }
     h += "</table>\n";
-    // The check hours sensor by sensor for the first sunny one, per method.
+    if !checks.is_empty() {
+        check_chart(&fig.join("check_hours.png"), &checks)?;
+        h += "<img src=\"figures/check_hours.png\">\n";
+    }
     h += "<p>Method, assumptions and measured figures: docs/annual.md.</p>\n";
     crate::fsutil::write_bytes_atomic(&out.join("report.html"), h.as_bytes()).with_context(|| format!("writing {}", out.join("report.html").display()))?;
     Ok(())
+}
+
+/// Each method's sensor values divided by the truth's, the check hours one after another.
+fn check_chart(path: &Path, checks: &[Value]) -> anyhow::Result<()> {
+    use plotters::prelude::*;
+    crate::picture::font()?;
+    let (w, hgt) = (1000u32, 420u32);
+    let mut buf = vec![255u8; (w * hgt * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, hgt)).into_drawing_area();
+        let er = |x: String| anyhow::anyhow!("drawing the check-hour chart: {x}");
+        root.fill(&WHITE).map_err(|x| er(x.to_string()))?;
+        let mut series: Vec<Vec<(f64, f64)>> = vec![Vec::new(); METHODS.len()];
+        let mut x = 0.0;
+        let mut ticks = Vec::new();
+        let (mut lo, mut hi) = (0.8f64, 1.2f64);
+        for c in checks {
+            let truth: Vec<f64> = c["truth_lux"].as_array().map(|a| a.iter().filter_map(|v| v.as_f64()).collect()).unwrap_or_default();
+            ticks.push((x, format!("{}/{} {}h", c["month"], c["day"], c["hour"])));
+            for (k, t) in truth.iter().enumerate() {
+                for (mi, m) in METHODS.iter().enumerate() {
+                    if let Some(v) = c["values"][m].as_array().and_then(|a| a.get(k)).and_then(|v| v.as_f64())
+                        && *t > 0.0
+                    {
+                        let r = v / t;
+                        lo = lo.min(r);
+                        hi = hi.max(r);
+                        series[mi].push((x, r));
+                    }
+                }
+                x += 1.0;
+            }
+            x += 3.0;
+        }
+        let mut chart = ChartBuilder::on(&root)
+            .caption("check hours: method ÷ truth, sensor by sensor", ("cfsrad-sans", 18))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(-1.0..x.max(1.0), (lo * 0.95)..(hi * 1.05))
+            .map_err(|x| er(x.to_string()))?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(0)
+            .y_desc("ratio")
+            .label_style(("cfsrad-sans", 12))
+            .draw()
+            .map_err(|x| er(x.to_string()))?;
+        for (t, label) in &ticks {
+            chart.draw_series(std::iter::once(Text::new(label.clone(), (*t, lo * 0.96), ("cfsrad-sans", 12)))).map_err(|x| er(x.to_string()))?;
+        }
+        chart.draw_series(LineSeries::new(vec![(-1.0, 1.0), (x, 1.0)], BLACK.stroke_width(1))).map_err(|x| er(x.to_string()))?;
+        let colours = [RGBColor(200, 30, 30), RGBColor(30, 90, 200), RGBColor(30, 160, 60)];
+        for (mi, m) in METHODS.iter().enumerate() {
+            let c = colours[mi];
+            chart
+                .draw_series(series[mi].iter().map(|p| Circle::new(*p, 3, c.filled())))
+                .map_err(|x| er(x.to_string()))?
+                .label(*m)
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("cfsrad-sans", 13))
+            .draw()
+            .map_err(|x| er(x.to_string()))?;
+        root.present().map_err(|x| er(x.to_string()))?;
+    }
+    let img = image::RgbImage::from_raw(w, hgt, buf).ok_or_else(|| anyhow::anyhow!("chart buffer size"))?;
+    let mut bytes = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
+    crate::fsutil::write_bytes_atomic(path, &bytes).with_context(|| format!("writing {}", path.display()))
 }
