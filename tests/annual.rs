@@ -134,6 +134,12 @@ fn few_days_contract_and_physics() {
         assert!(html.contains(&format!("figures/year_{m}.png")) && out.join(format!("figures/year_{m}.png")).is_file());
         assert!(out.join(format!("figures/da_{m}.png")).is_file());
     }
+    // The sun swept through the clear day in 10-minute steps: spread by x=i the CFS's sun
+    // part moves with the sun; held in its patch it jumps at patch edges. Same V and T on
+    // both sides, so the difference is the spreading alone (measured 13 % against 34 %).
+    let sw = &j["sun_sweep"];
+    let (a, b) = (sw["cfsrad_max_step"].as_f64().unwrap(), sw["patch_constant_max_step"].as_f64().unwrap());
+    assert!(a > 0.0 && a < 0.6 * b, "x=i step {a}, patch-constant step {b}");
     // Check hours against the truth (our mkillum + rtrace on that hour's gendaylit sky).
     let checks = j["check_hours"].as_array().unwrap();
     assert_eq!(checks.len(), 2, "{checks:?}");

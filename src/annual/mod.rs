@@ -19,6 +19,7 @@ pub mod metrics;
 pub mod office;
 pub mod report;
 pub mod sky;
+pub mod sweep;
 pub mod threephase;
 pub mod timestep;
 pub mod truth;
@@ -204,19 +205,6 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
     let nh = w.hours.len();
     let t = cfs.matrix();
 
-    // Scene files of the contract.
-    let scene_dir = out.join("scene");
-    std::fs::create_dir_all(&scene_dir)?;
-    let xml_name = "cfs.xml";
-    std::fs::copy(&cfs.xml, scene_dir.join(xml_name)).with_context(|| format!("copying {}", cfs.xml.display()))?;
-    write(&scene_dir.join("room.rad"), &office.room_text())?;
-    write(&scene_dir.join("cfs.rad"), &office.cfs_text(&format!("./{xml_name}"), st.truth_samples))?;
-    let mut pts = String::new();
-    for s in &sensors {
-        pts += &format!("{} {} {} {} {} {}\n", s[0], s[1], s[2], s[3], s[4], s[5]);
-    }
-    write(&out.join("sensors.pts"), &pts)?;
-
     // Shared: skies and suns.
     let shared = Clock::start();
     let wea = work.join("weather.wea");
@@ -267,6 +255,8 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
 
     let mut years: Vec<Year> = Vec::new();
     let mut speed = None;
+    let vt_ours;
+    let vt_klems;
 
     // cfsrad.
     {
@@ -274,6 +264,7 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         let d = dc::incident_matrix(engine, &oct, &work, office.cfs_rect(), &t.cols, st.mf, st.d_rays, 7)?;
         let tm = t_mat(t);
         let vt = timestep::product(&sm.v, &tm);
+        vt_ours = Some(vt.clone());
         let vtd = timestep::product(&vt, &d);
         let esun = sun_columns(&t.cols, &suns, &visible);
         // One product for the year: [V·T·D + C | V·T | C] · [s; e_sun; d].
@@ -321,6 +312,7 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         let sky_part = threephase::dctimestep(engine, &tp_dir, &v, &klems_xml, &d, &sky_s_m)?;
         let esun_k = sun_columns_patch(&tk.cols, &suns, &visible);
         let vt = timestep::product(&v, &tkm);
+        vt_klems = Some((vt.clone(), tk.cols.clone()));
         let sun_part = timestep::product(&vt, &esun_k);
         let mut e5 = add(&add(&sky_part, &sun_part), &plain_exact);
         scale(&mut e5, EFFICACY);
@@ -357,6 +349,20 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         }));
     }
 
+    // The sun through one clear day every 10 minutes: continuity of the CFS's sun part.
+    let sweep = match (checks.iter().find(|&&k| w.hours[k].direct_normal > 0.0), &vt_ours, &vt_klems) {
+        (Some(&k), Some(vo), Some((vk, kc))) => {
+            let ss = sweep::suns(engine, &w.site, &w.hours[k], 10)?;
+            json!({
+                "month": w.hours[k].month, "day": w.hours[k].day, "minutes": 10, "suns": ss.len(),
+                "cfsrad_max_step": sweep::max_step(vo, &t.cols, &ss, true),
+                "patch_constant_max_step": sweep::max_step(vo, &t.cols, &ss, false),
+                "five-phase_max_step": sweep::max_step(vk, kc, &ss, false),
+            })
+        }
+        _ => Value::Null,
+    };
+
     // Outputs.
     let mut methods = serde_json::Map::new();
     for (m, y) in METHODS.iter().zip(&years) {
@@ -387,8 +393,22 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         "check_hours": check_json,
         "shared": { "wall_s": shared_wall, "cpu_s": shared_cpu, "what": "gendaymtx, gendaylit per hour, the sun's shadow test, the plain glazing's coefficients (counted in every method)" },
         "speed": speed,
+        "sun_sweep": sweep,
         "total": { "wall_s": wall, "cpu_s": cpu },
     });
+    // The contract's files, all at the end: a failed run leaves only `work/`.
+    let scene_dir = out.join("scene");
+    std::fs::create_dir_all(&scene_dir)?;
+    let xml_name = "cfs.xml";
+    std::fs::copy(&cfs.xml, scene_dir.join(xml_name)).with_context(|| format!("copying {}", cfs.xml.display()))?;
+    write(&scene_dir.join("room.rad"), &office.room_text())?;
+    write(&scene_dir.join("cfs.rad"), &office.cfs_text(&format!("./{xml_name}"), st.truth_samples))?;
+    let mut pts = String::new();
+    for s in &sensors {
+        pts += &format!("{} {} {} {} {} {}\n", s[0], s[1], s[2], s[3], s[4], s[5]);
+    }
+    write(&out.join("sensors.pts"), &pts)?;
+
     report::write(&out, &v, &w, &office, &years)?;
     write(&out.join("annual.json"), &serde_json::to_string_pretty(&v)?)?;
     Ok(v)

@@ -81,6 +81,15 @@ pub fn write(out: &Path, v: &Value, w: &Weather, office: &Office, years: &[Year]
             s["dctimestep_s"].as_f64().unwrap_or(0.0)
         );
     }
+    if let Some(sw) = v["sun_sweep"].as_object() {
+        h += &format!(
+            "<p>The sun swept through {}/{} every {} minutes ({} positions): the largest step of any sensor's CFS sun contribution, as a share of its daily peak: cfsrad (<code>x=i</code>) {:.1} %, the same matrix patch-constant {:.1} %, five-phase (Klems, patch-constant) {:.1} %.</p>\n",
+            sw["month"], sw["day"], sw["minutes"], sw["suns"],
+            100.0 * sw["cfsrad_max_step"].as_f64().unwrap_or(f64::NAN),
+            100.0 * sw["patch_constant_max_step"].as_f64().unwrap_or(f64::NAN),
+            100.0 * sw["five-phase_max_step"].as_f64().unwrap_or(f64::NAN)
+        );
+    }
     h += "<h2>The year, mean work-plane illuminance (day × hour)</h2>\n";
     for (m, y) in METHODS.iter().zip(years) {
         let mut vals = vec![0.0; days.len() * 24];
