@@ -161,3 +161,17 @@ fn few_days_contract_and_physics() {
 /// seeds is given in docs/annual.md.
 const TOL_OVERCAST: f64 = 0.10;
 const TOL_SUNNY: f64 = 0.10;
+
+#[test]
+fn bad_cfs_file_is_an_error_and_leaves_no_contract_files() {
+    use cfsrad::annual::Options;
+    let d = tempfile::tempdir().unwrap();
+    let epw = write(d.path(), "one.epw", &weather::synthetic_epw(&site(), &[(3, 21)]));
+    let xml = write(d.path(), "broken.xml", "<WindowElement><Optical>");
+    let out = d.path().join("out");
+    let e = cfsrad::annual::run(&Options { weather: epw, xml: Some(xml), quick: true, out: out.clone(), bench: false, settings: None }).unwrap_err();
+    assert!(format!("{e:#}").contains("broken.xml"), "{e:#}");
+    for f in ["annual.json", "sensors.pts", "report.html", "scene"] {
+        assert!(!out.join(f).exists(), "{f} written by a failed run");
+    }
+}
