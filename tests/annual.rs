@@ -1,0 +1,177 @@
+//! `cfsrad annual`: weather files, and a few-day run on the office checking the output
+//! contract and the physics.
+
+use std::path::Path;
+
+use cfsrad::annual::weather::{self, Site};
+
+fn site() -> Site {
+    Site { name: "Lausanne".into(), latitude: 46.52, longitude_east: 6.57, timezone_hours: 1.0, elevation_m: 400.0 }
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn epw_site_signs_and_hours() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(d.path(), "x.epw", &weather::synthetic_epw(&site(), &[(6, 21), (6, 22)]));
+    let w = weather::read(&p).unwrap();
+    assert_eq!(w.site.latitude, 46.52);
+    assert_eq!(w.site.longitude_east, 6.57);
+    assert_eq!(w.site.timezone_hours, 1.0);
+    assert_eq!(w.hours.len(), 48);
+    // EPW hour 13 is the hour ending at 13:00: its sky is at 12:30 standard time.
+    let h = w.hours[12];
+    assert_eq!((h.month, h.day, h.hour, h.time), (6, 21, 13, 12.5));
+    assert!(h.direct_normal > 0.0);
+    assert_eq!(w.hours[24 + 12].direct_normal, 0.0, "odd days are overcast");
+    // WEA written from it: Radiance signs (west positive) and read back alike.
+    let t = weather::wea_text(&w);
+    assert!(t.contains("longitude -6.57\n") && t.contains("time_zone -15\n"), "{t}");
+    let p2 = write(d.path(), "x.wea", &t);
+    let w2 = weather::read(&p2).unwrap();
+    assert_eq!(w2.site.longitude_east, 6.57);
+    assert_eq!(w2.site.timezone_hours, 1.0);
+    assert_eq!(w2.hours, w.hours);
+}
+
+#[test]
+fn bad_weather_says_file_line_and_what() {
+    let d = tempfile::tempdir().unwrap();
+    let good = weather::synthetic_epw(&site(), &[(1, 1)]);
+    let lines: Vec<&str> = good.lines().collect();
+    let mut bad = lines.clone();
+    let broken = lines[8 + 5].replacen(",1,1,6,", ",1,1,x,", 1);
+    bad[8 + 5] = &broken;
+    let p = write(d.path(), "bad.epw", &(bad.join("\n") + "\n"));
+    let e = weather::read(&p).unwrap_err().to_string();
+    assert!(e.contains("bad.epw:14:") && e.contains("hour"), "{e}");
+    let mut bad = lines.clone();
+    let missing = lines[9].replace(",0,0,300,", ",0,0,300,9999,9999,");
+    bad[9] = &missing;
+    let p = write(d.path(), "gap.epw", &(bad.join("\n") + "\n"));
+    let e = weather::read(&p).unwrap_err().to_string();
+    assert!(e.contains("gap.epw:10:") && e.contains("9999"), "{e}");
+    let p = write(d.path(), "head.epw", "LOCATION,x,y\n");
+    let e = weather::read(&p).unwrap_err().to_string();
+    assert!(e.contains("head.epw:1:") && e.contains("LOCATION"), "{e}");
+    let p = write(d.path(), "x.wea", "place a\nlatitude 46\nlongitude -6\ntime_zone -15\nsite_elevation 0\nweather_data_file_units 1\n13 1 12.5 100 100\n");
+    let e = weather::read(&p).unwrap_err().to_string();
+    assert!(e.contains("x.wea:7:") && e.contains("month"), "{e}");
+    let p = write(d.path(), "y.wea", "6 21 12.5 100 100\n");
+    let e = weather::read(&p).unwrap_err().to_string();
+    assert!(e.contains("y.wea:1:") && e.contains("header"), "{e}");
+    let p = write(d.path(), "z.wea", "place a\nlatitude 46\nlongitude -6\ntime_zone -15\n6 21 12.5 100\n");
+    let e = weather::read(&p).unwrap_err().to_string();
+    assert!(e.contains("z.wea:5:") && e.contains("direct_normal"), "{e}");
+}
+
+/// Two days at Lausanne (a clear 21 March, an overcast 22 March) through the whole
+/// pipeline at small settings: the output contract, night = 0, and the check hours
+/// against the ray-traced truth of that hour's own sky.
+#[test]
+fn few_days_contract_and_physics() {
+    use cfsrad::annual::{METHODS, Options, Settings};
+    let d = tempfile::tempdir().unwrap();
+    let epw = write(d.path(), "two.epw", &weather::synthetic_epw(&site(), &[(3, 21), (3, 22)]));
+    let out = d.path().join("out");
+    let st = Settings {
+        mf: 1,
+        spacing: 1.0,
+        ab: 3,
+        ad: 1024,
+        d_rays: 64,
+        sunny_checks: 1,
+        overcast_checks: 1,
+        truth_samples: 400,
+        truth_ab: 3,
+        truth_ad: 512,
+    };
+    let v = cfsrad::annual::run(&Options { weather: epw, xml: None, quick: true, out: out.clone(), bench: false, settings: Some(st) }).unwrap();
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("annual.json")).unwrap()).unwrap();
+    assert_eq!(j["methods"].as_object().unwrap().len(), v["methods"].as_object().unwrap().len());
+    assert_eq!(j["site"]["longitude_east"], 6.57);
+    assert_eq!(j["site"]["timezone_hours"], 1.0);
+    assert_eq!(j["site"]["latitude"], 46.52);
+    assert!(j["site"]["name"].is_string());
+    assert_eq!(j["hours"], 48);
+    let ns = j["sensors"].as_u64().unwrap() as usize;
+    assert!(ns >= 4);
+    for m in METHODS {
+        for k in ["DA_mean", "sDA", "UDI_mean", "ASE", "wall_s", "cpu_s"] {
+            let x = j["methods"][m][k].as_f64().unwrap_or_else(|| panic!("{m}.{k}"));
+            assert!(x >= 0.0 && x.is_finite());
+        }
+        let csv = std::fs::read_to_string(out.join(m).join("hourly.csv")).unwrap();
+        let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+        let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        assert_eq!(&head[..4], &["month", "day", "hour", "s0"]);
+        assert_eq!(head.len(), 3 + ns);
+        assert_eq!(rows.len(), 48);
+        for r in &rows {
+            let (h, vals) = (r[2], &r[3..]);
+            // Night: synthetic days have light only between 6:30 and 17:30.
+            if !(7.0..=18.0).contains(&h) {
+                assert!(vals.iter().all(|&x| x == 0.0), "{m}: light at night, hour {h}: {vals:?}");
+            }
+            if h == 13.0 {
+                assert!(vals.iter().all(|&x| x > 50.0), "{m}: noon too dark: {vals:?}");
+            }
+        }
+    }
+    let pts = std::fs::read_to_string(out.join("sensors.pts")).unwrap();
+    assert_eq!(pts.lines().count(), ns);
+    assert!(pts.lines().all(|l| l.split_whitespace().count() == 6));
+    let cfs = std::fs::read_to_string(out.join("scene/cfs.rad")).unwrap();
+    assert!(cfs.starts_with("#@mkillum") && cfs.contains("d=./cfs.xml"), "{cfs}");
+    assert!(out.join("scene/cfs.xml").is_file() && out.join("scene/room.rad").is_file());
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    for m in METHODS {
+        assert!(html.contains(&format!("figures/year_{m}.png")) && out.join(format!("figures/year_{m}.png")).is_file());
+        assert!(out.join(format!("figures/da_{m}.png")).is_file());
+    }
+    // The sun swept through the clear day in 10-minute steps: spread by x=i the CFS's sun
+    // part moves with the sun; held in its patch it jumps at patch edges. Same V and T on
+    // both sides, so the difference is the spreading alone (measured 13 % against 34 %).
+    let sw = &j["sun_sweep"];
+    let (a, b) = (sw["cfsrad_max_step"].as_f64().unwrap(), sw["patch_constant_max_step"].as_f64().unwrap());
+    assert!(a > 0.0 && a < 0.6 * b, "x=i step {a}, patch-constant step {b}");
+    // Check hours against the truth (our mkillum + rtrace on that hour's gendaylit sky).
+    let checks = j["check_hours"].as_array().unwrap();
+    assert_eq!(checks.len(), 2, "{checks:?}");
+    for c in checks {
+        for k in ["month", "day", "hour", "truth_mean_lux"] {
+            assert!(c[k].is_number(), "{k}");
+        }
+        for m in METHODS {
+            assert!(c["rmse_rel"][m].is_number());
+        }
+        let e = c["rmse_rel"]["cfsrad"].as_f64().unwrap();
+        let tol = if c["sunny"].as_bool().unwrap() { TOL_SUNNY } else { TOL_OVERCAST };
+        assert!(e < tol, "cfsrad at {}/{} {}h: {:.1} % RMS from the truth (allowed {:.0} %)", c["month"], c["day"], c["hour"], e * 100.0, tol * 100.0);
+    }
+}
+
+/// Relative RMS over the sensors between cfsrad and the ray-traced truth. Both sides are
+/// Monte Carlo at these small settings (-ad 1024 / 512, s=400); the spread measured over
+/// seeds is given in docs/annual.md.
+const TOL_OVERCAST: f64 = 0.10;
+const TOL_SUNNY: f64 = 0.10;
+
+#[test]
+fn bad_cfs_file_is_an_error_and_leaves_no_contract_files() {
+    use cfsrad::annual::Options;
+    let d = tempfile::tempdir().unwrap();
+    let epw = write(d.path(), "one.epw", &weather::synthetic_epw(&site(), &[(3, 21)]));
+    let xml = write(d.path(), "broken.xml", "<WindowElement><Optical>");
+    let out = d.path().join("out");
+    let e = cfsrad::annual::run(&Options { weather: epw, xml: Some(xml), quick: true, out: out.clone(), bench: false, settings: None }).unwrap_err();
+    assert!(format!("{e:#}").contains("broken.xml"), "{e:#}");
+    for f in ["annual.json", "sensors.pts", "report.html", "scene"] {
+        assert!(!out.join(f).exists(), "{f} written by a failed run");
+    }
+}
