@@ -294,7 +294,7 @@ fn workaround_mkillum(
         let _ = writeln!(input, "  {} {} {}", v[0], v[1], v[2]);
     }
     let mut c = engine.command("mkillum");
-    c.args(["-ab", "1", "-ad", "128", "-as", "0", "-aa", "0", "-lw", "1e-4"])
+    c.args(["-u-", "-ab", "1", "-ad", "128", "-as", "0", "-aa", "0", "-lw", "1e-4"])
         .arg(&base.octree)
         .current_dir(&wdir)
         .stdin(std::process::Stdio::piped())
