@@ -89,10 +89,7 @@ fn explicit(
 ) -> Result<Explicit, Error> {
     let ninc = cols.len();
     let out_dir = scale(frame.z, -1.0);
-    let mut e_src = vec![[0.0; 3]; ninc];
-    let mut warnings = Vec::new();
-
-    // Upstream's direct light, and each candidate modifier's share of it.
+    // Upstream's direct light first: a broken octree is upstream's to report.
     let direct = direct::direct(ctx.engine, ctx.args, pts, out_dir)?;
     let direct_total: f64 = direct.iter().sum();
     let all: &[Source] = match ctx.sources.get() {
@@ -102,7 +99,40 @@ fn explicit(
             ctx.sources.get_or_init(|| v)
         }
     };
-    // Sources upstream never sees as sources: refuse what no ray can sample.
+    let aimed = to_aim(all)?;
+    let (found, unattributed, warnings) = attribution(ctx, all, direct_total, pts, out_dir)?;
+    let mut e_src = if found.is_empty() {
+        vec![[0.0; 3]; ninc]
+    } else {
+        binned(ctx, &found, frame, cols, pts, interpolate)?
+    };
+    let mut sampled = found;
+    if !aimed.is_empty() {
+        let (e, totals) = direct::aimed(ctx.engine, ctx.args, &aimed, pts, frame, cols, rng)?;
+        for i in 0..ninc {
+            for c in 0..3 {
+                e_src[i][c] += e[i][c];
+            }
+        }
+        for (s, t) in aimed.iter().zip(&totals) {
+            let n = format!("{} (inside {})", s.modifier, s.inside.as_deref().unwrap_or(""));
+            if *t > 0.0 && !sampled.contains(&n) {
+                sampled.push(n);
+            }
+        }
+    }
+    Ok(Explicit {
+        e: e_src,
+        sampled,
+        unattributed,
+        warnings,
+    })
+}
+
+
+/// The sources upstream does not sample that mkillum aims rays at; an error for those no
+/// ray can reach.
+fn to_aim(all: &[Source]) -> Result<Vec<&Source>, Error> {
     let mut aimed: Vec<&Source> = Vec::new();
     // (An illum inside shows rays its alternate material, a glow of radius 0 itself.)
     for s in all.iter().filter(|s| s.needs_aiming()) {
@@ -128,6 +158,19 @@ fn explicit(
         aimed.push(s);
     }
 
+    Ok(aimed)
+}
+
+/// The modifiers that carry upstream's direct light (rcontrib's attribution), the share it
+/// could not attribute, and the warnings to give; an error above [`UNATTRIBUTED_ERROR`].
+fn attribution(
+    ctx: &Context,
+    all: &[Source],
+    direct_total: f64,
+    pts: &[V3],
+    out_dir: V3,
+) -> Result<(Vec<String>, f64, Vec<String>), Error> {
+    let mut warnings = Vec::new();
     let mut candidates: Vec<String> = Vec::new();
     for s in all.iter().filter(|s| s.is_direct()) {
         if !candidates.contains(&s.modifier) {
@@ -175,97 +218,91 @@ fn explicit(
         }
     }
 
-    if !found.is_empty() {
-        let rays: Vec<(V3, V3)> = pts.iter().map(|p| (*p, out_dir)).collect();
-        let cal = ctx.scratch.join("incident.cal");
-        std::fs::write(&cal, cal_text(cols)).map_err(|source| Error::Io {
-            path: cal.clone(),
-            source,
-        })?;
-        let f = |v: V3| format!("{:e}*Dx + {:e}*Dy + {:e}*Dz", v[0], v[1], v[2]);
-        let expr = format!(
-            "cf_inc = cf_patch(-({}), -({}), -({}))",
-            f(frame.x),
-            f(frame.y),
-            f(frame.z)
-        );
-        let base = direct::rcontrib_base(ctx.args, true);
-        let mut opts = base.clone();
-        opts.extend([
-            "-f".into(),
-            cal.display().to_string(),
-            "-e".into(),
-            expr,
-            "-b".into(),
-            "cf_inc".into(),
-            "-bn".into(),
-            ninc.to_string(),
-        ]);
-        for m in &found {
-            opts.extend(["-m".to_string(), m.clone()]);
+    Ok((found, unattributed, warnings))
+}
+
+/// Light of the attributed modifiers per incident patch: rcontrib bins each shadow ray by
+/// the patch of its propagation direction; a distant source's total may instead be spread
+/// over the patches around its direction (`x=i`).
+fn binned(
+    ctx: &Context,
+    found: &[String],
+    frame: &Frame,
+    cols: &Basis,
+    pts: &[V3],
+    interpolate: bool,
+) -> Result<Vec<[f64; 3]>, Error> {
+    let ninc = cols.len();
+    let out_dir = scale(frame.z, -1.0);
+    let mut e_src = vec![[0.0; 3]; ninc];
+    let rays: Vec<(V3, V3)> = pts.iter().map(|p| (*p, out_dir)).collect();
+    let cal = ctx.scratch.join("incident.cal");
+    std::fs::write(&cal, cal_text(cols)).map_err(|source| Error::Io {
+        path: cal.clone(),
+        source,
+    })?;
+    let f = |v: V3| format!("{:e}*Dx + {:e}*Dy + {:e}*Dz", v[0], v[1], v[2]);
+    let expr = format!(
+        "cf_inc = cf_patch(-({}), -({}), -({}))",
+        f(frame.x),
+        f(frame.y),
+        f(frame.z)
+    );
+    let base = direct::rcontrib_base(ctx.args, true);
+    let mut opts = base.clone();
+    opts.extend([
+        "-f".into(),
+        cal.display().to_string(),
+        "-e".into(),
+        expr,
+        "-b".into(),
+        "cf_inc".into(),
+        "-bn".into(),
+        ninc.to_string(),
+    ]);
+    for m in found {
+        opts.extend(["-m".to_string(), m.clone()]);
+    }
+    let binned = rcontrib(ctx.engine, ctx.args, &opts, &rays, 3 * ninc * found.len())?;
+    let mut per_mod = vec![vec![[0.0; 3]; ninc]; found.len()];
+    for r in &binned {
+        for (m, em) in per_mod.iter_mut().enumerate() {
+            for i in 0..ninc {
+                for c in 0..3 {
+                    em[i][c] += r[(m * ninc + i) * 3 + c] / pts.len() as f64;
+                }
+            }
         }
-        let binned = rcontrib(ctx.engine, ctx.args, &opts, &rays, 3 * ninc * found.len())?;
-        let mut per_mod = vec![vec![[0.0; 3]; ninc]; found.len()];
-        for r in &binned {
-            for (m, em) in per_mod.iter_mut().enumerate() {
+    }
+    let dirs = if interpolate {
+        source_directions(ctx, &base, found, frame, pts)?
+    } else {
+        vec![None; found.len()]
+    };
+    for (m, em) in per_mod.iter().enumerate() {
+        match dirs[m] {
+            // One distant source: its light spread over the incident patches around
+            // its direction, with weights that vary continuously with it.
+            Some(p) => {
+                let total: [f64; 3] = em
+                    .iter()
+                    .fold([0.0; 3], |a, v| [a[0] + v[0], a[1] + v[1], a[2] + v[2]]);
+                for (i, w) in super::interp::weights(cols, p) {
+                    for c in 0..3 {
+                        e_src[i][c] += w * total[c];
+                    }
+                }
+            }
+            None => {
                 for i in 0..ninc {
                     for c in 0..3 {
-                        em[i][c] += r[(m * ninc + i) * 3 + c] / pts.len() as f64;
-                    }
-                }
-            }
-        }
-        let dirs = if interpolate {
-            source_directions(ctx, &base, &found, frame, pts)?
-        } else {
-            vec![None; found.len()]
-        };
-        for (m, em) in per_mod.iter().enumerate() {
-            match dirs[m] {
-                // One distant source: its light spread over the incident patches around
-                // its direction, with weights that vary continuously with it.
-                Some(p) => {
-                    let total: [f64; 3] = em
-                        .iter()
-                        .fold([0.0; 3], |a, v| [a[0] + v[0], a[1] + v[1], a[2] + v[2]]);
-                    for (i, w) in super::interp::weights(cols, p) {
-                        for c in 0..3 {
-                            e_src[i][c] += w * total[c];
-                        }
-                    }
-                }
-                None => {
-                    for i in 0..ninc {
-                        for c in 0..3 {
-                            e_src[i][c] += em[i][c];
-                        }
+                        e_src[i][c] += em[i][c];
                     }
                 }
             }
         }
     }
-
-    let mut sampled = found;
-    if !aimed.is_empty() {
-        let (e, totals) = direct::aimed(ctx.engine, ctx.args, &aimed, pts, frame, cols, rng)?;
-        for i in 0..ninc {
-            for c in 0..3 {
-                e_src[i][c] += e[i][c];
-            }
-        }
-        for (s, t) in aimed.iter().zip(&totals) {
-            let n = format!("{} (inside {})", s.modifier, s.inside.as_deref().unwrap_or(""));
-            if *t > 0.0 && !sampled.contains(&n) {
-                sampled.push(n);
-            }
-        }
-    }
-    Ok(Explicit {
-        e: e_src,
-        sampled,
-        unattributed,
-        warnings,
-    })
+    Ok(e_src)
 }
 
 /// Measures the incoming light for every incident patch of `cols`.
