@@ -31,13 +31,22 @@ fn user_value(args: &MkillumArgs, opt: &str, default: &str) -> String {
 /// defaults differ: -dj 0.9, -dr 3) sample the sources alike. `jitter`: the user's -dj, else 0.
 pub fn source_options(args: &MkillumArgs, jitter: bool) -> Vec<String> {
     let mut v: Vec<String> = ["-dt", "0", "-dc", "1"].map(String::from).to_vec();
-    let dj = if jitter { user_value(args, "-dj", "0") } else { "0".into() };
+    let dj = if jitter {
+        user_value(args, "-dj", "0")
+    } else {
+        "0".into()
+    };
     v.extend(["-dj".into(), dj]);
     v.extend(["-ds".into(), user_value(args, "-ds", "0.2")]);
     v.extend(["-dr".into(), user_value(args, "-dr", "2")]);
     v.extend(["-dp".into(), user_value(args, "-dp", "512")]);
     // The user's choice of correlated sampling holds for rcontrib too (-u- reproduces).
-    if let Some(u) = args.rtrace_opts.iter().rev().find(|o| o.starts_with("-u") && o.len() <= 3) {
+    if let Some(u) = args
+        .rtrace_opts
+        .iter()
+        .rev()
+        .find(|o| o.starts_with("-u") && o.len() <= 3)
+    {
         v.push(u.clone());
     }
     v
@@ -125,7 +134,9 @@ pub fn rcontrib(
 
 /// The rcontrib options every run shares: irradiance, direct only, contributions.
 pub fn rcontrib_base(args: &MkillumArgs, jitter: bool) -> Vec<String> {
-    let mut v: Vec<String> = ["-h", "-faf", "-I+", "-ab", "0", "-V+"].map(String::from).to_vec();
+    let mut v: Vec<String> = ["-h", "-faf", "-I+", "-ab", "0", "-V+"]
+        .map(String::from)
+        .to_vec();
     v.extend(source_options(args, jitter));
     v
 }
@@ -208,7 +219,8 @@ pub fn aimed(
                     // Uniform in solid angle over the cone, stratified.
                     let ct = 1.0 - (i as f64 + rng.r#gen::<f64>()) / n as f64 * (1.0 - cos_a);
                     let st = (1.0 - ct * ct).max(0.0).sqrt();
-                    let ph = 2.0 * std::f64::consts::PI * (j as f64 + rng.r#gen::<f64>()) / n as f64;
+                    let ph =
+                        2.0 * std::f64::consts::PI * (j as f64 + rng.r#gen::<f64>()) / n as f64;
                     let dir = [
                         w[0] * ct + st * (ph.cos() * u[0] + ph.sin() * v[0]),
                         w[1] * ct + st * (ph.cos() * u[1] + ph.sin() * v[1]),
@@ -222,7 +234,13 @@ pub fn aimed(
                         continue;
                     };
                     rays.push(Ray::new(*p, dir));
-                    meta.push((k, patch, cos_w * omega / (n * n) as f64 / pts.len() as f64, d, r));
+                    meta.push((
+                        k,
+                        patch,
+                        cos_w * omega / (n * n) as f64 / pts.len() as f64,
+                        d,
+                        r,
+                    ));
                 }
             }
         }
@@ -233,7 +251,9 @@ pub fn aimed(
     let mut c = upstream::command(engine, "rtrace");
     c.env("PATH", engine.search_path());
     c.args(&args.rtrace_opts)
-        .args(["-h", "-ab", "0", "-av", "0", "0", "0", "-aw", "0", "-dv+", "-osmvL"])
+        .args([
+            "-h", "-ab", "0", "-av", "0", "0", "0", "-aw", "0", "-dv+", "-osmvL",
+        ])
         .arg(&args.octree);
     c.stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -267,7 +287,11 @@ pub fn aimed(
         )));
     }
     for (l, (k, patch, w, d, r)) in lines.iter().zip(&meta) {
-        let f: Vec<&str> = l.split('\t').map(str::trim).filter(|s| !s.is_empty()).collect();
+        let f: Vec<&str> = l
+            .split('\t')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .collect();
         let s = sources[*k];
         // A mesh's faces are named by upstream (M-Tri), not after the mesh.
         if f.len() < 6 || (s.shape != "mesh" && f[0] != s.name) || f[1] != s.modifier {
@@ -294,7 +318,11 @@ pub fn aimed(
 }
 
 fn perpendiculars(w: V3) -> (V3, V3) {
-    let a = if w[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let a = if w[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
     let u = cross(w, a);
     let u = scale(u, 1.0 / norm(u));
     (u, cross(w, u))

@@ -34,7 +34,10 @@ pub enum Sources {
     Explicit(Vec<String>),
     /// Sampled explicitly, but this share of upstream's direct light (at most
     /// [`UNATTRIBUTED_ERROR`]) could not be attributed to any of them and is left out.
-    Partial { sampled: Vec<String>, unattributed: f64 },
+    Partial {
+        sampled: Vec<String>,
+        unattributed: f64,
+    },
 }
 
 pub struct Incoming {
@@ -115,7 +118,11 @@ fn explicit(
             }
         }
         for (s, t) in aimed.iter().zip(&totals) {
-            let n = format!("{} (inside {})", s.modifier, s.inside.as_deref().unwrap_or(""));
+            let n = format!(
+                "{} (inside {})",
+                s.modifier,
+                s.inside.as_deref().unwrap_or("")
+            );
             if *t > 0.0 && !sampled.contains(&n) {
                 sampled.push(n);
             }
@@ -128,7 +135,6 @@ fn explicit(
         warnings,
     })
 }
-
 
 /// The sources upstream does not sample that mkillum aims rays at; an error for those no
 /// ray can reach.
@@ -180,7 +186,8 @@ fn attribution(
     let mut found = Vec::new();
     let mut unattributed = 0.0;
     if direct_total > 0.0 {
-        let shares = direct::attribute(ctx.engine, ctx.args, ctx.scratch, &candidates, pts, out_dir)?;
+        let shares =
+            direct::attribute(ctx.engine, ctx.args, ctx.scratch, &candidates, pts, out_dir)?;
         let mut attributed = 0.0;
         for (m, t) in candidates.iter().zip(&shares) {
             if *t > 0.0 {
@@ -200,8 +207,16 @@ fn attribution(
             } else {
                 format!(
                     "sampled: {}; found but without light here: {}",
-                    if found.is_empty() { "none".into() } else { found.join(", ") },
-                    if silent.is_empty() { "none".into() } else { silent.join("; ") }
+                    if found.is_empty() {
+                        "none".into()
+                    } else {
+                        found.join(", ")
+                    },
+                    if silent.is_empty() {
+                        "none".into()
+                    } else {
+                        silent.join("; ")
+                    }
                 )
             };
             let what = format!(
@@ -419,7 +434,14 @@ fn trace_shared(
             .collect();
         handles
             .into_iter()
-            .map(|h| h.join().unwrap_or_else(|_| Err(crate::radiance::Error::Protocol { program: "rtrace".into(), what: "tracing thread panicked".into() })))
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(crate::radiance::Error::Protocol {
+                        program: "rtrace".into(),
+                        what: "tracing thread panicked".into(),
+                    })
+                })
+            })
             .collect()
     });
     let mut out = Vec::with_capacity(rays.len());

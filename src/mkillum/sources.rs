@@ -84,8 +84,20 @@ struct Obj {
 const LIGHTS: [&str; 4] = ["light", "illum", "glow", "spotlight"];
 /// Modifiers between a surface and its material that change nothing about its being a source.
 const PATTERNS: [&str; 14] = [
-    "texfunc", "texdata", "colorfunc", "brightfunc", "colordata", "brightdata", "colorpict",
-    "colortext", "brighttext", "spectrum", "specfile", "specfunc", "specdata", "specpict",
+    "texfunc",
+    "texdata",
+    "colorfunc",
+    "brightfunc",
+    "colordata",
+    "brightdata",
+    "colorpict",
+    "colortext",
+    "brighttext",
+    "spectrum",
+    "specfile",
+    "specfunc",
+    "specdata",
+    "specpict",
 ];
 const SURFACES: [&str; 9] = [
     "polygon", "sphere", "bubble", "source", "ring", "cylinder", "tube", "cone", "cup",
@@ -118,7 +130,10 @@ impl Finder<'_> {
                     ("alias", None) => o.modifier,
                     _ => None,
                 };
-                if !SURFACES.contains(&o.otype.as_str()) && o.otype != "instance" && o.otype != "mesh" {
+                if !SURFACES.contains(&o.otype.as_str())
+                    && o.otype != "instance"
+                    && o.otype != "mesh"
+                {
                     names.insert(o.name.clone(), k);
                 }
                 objs.push(Obj {
@@ -215,11 +230,12 @@ impl Finder<'_> {
         for o in objs {
             match o.otype.as_str() {
                 t if SURFACES.contains(&t) => {
-                    let Some(mat) = material(objs, o.modifier) else { continue };
+                    let Some(mat) = material(objs, o.modifier) else {
+                        continue;
+                    };
                     let m = &objs[mat];
-                    let glow_radius = (m.otype == "glow").then(|| {
-                        m.rargs.get(3).copied().unwrap_or(0.0) * xf.scale
-                    });
+                    let glow_radius = (m.otype == "glow")
+                        .then(|| m.rargs.get(3).copied().unwrap_or(0.0) * xf.scale);
                     out.push(Source {
                         modifier: o.modifier.map(|i| objs[i].name.clone()).unwrap_or_default(),
                         material: m.name.clone(),
@@ -275,7 +291,10 @@ impl Finder<'_> {
                         if let Some(s) = found.iter().find(|s| s.needs_aiming()) {
                             return Err(Error::Input {
                                 origin: o.origin.clone(),
-                                what: format!("{what}: {w}; it holds the light source {}", s.describe()),
+                                what: format!(
+                                    "{what}: {w}; it holds the light source {}",
+                                    s.describe()
+                                ),
                             });
                         }
                     }
@@ -329,7 +348,11 @@ impl Finder<'_> {
             .map(|o| Obj {
                 otype: o.otype.clone(),
                 modifier: o.modifier,
-                target: if o.otype == "alias" && o.sargs.is_empty() { o.modifier } else { None },
+                target: if o.otype == "alias" && o.sargs.is_empty() {
+                    o.modifier
+                } else {
+                    None
+                },
                 name: o.name.clone(),
                 sargs: o.sargs.clone(),
                 rargs: o.rargs.clone(),
@@ -339,7 +362,10 @@ impl Finder<'_> {
         for (k, o) in local.iter().enumerate() {
             // A reference by name only: the scene's modifier of that name.
             if o.otype == "alias" && o.target.is_none() && o.sargs.is_empty() {
-                if let Some(i) = scene.iter().rposition(|s| s.name == o.name && !SURFACES.contains(&s.otype.as_str())) {
+                if let Some(i) = scene
+                    .iter()
+                    .rposition(|s| s.name == o.name && !SURFACES.contains(&s.otype.as_str()))
+                {
                     if let Some(mm) = material(scene, Some(i)) {
                         emit(&scene[mm], &o.name);
                     }
@@ -379,7 +405,9 @@ fn material(objs: &[Obj], mut m: Option<usize>) -> Option<usize> {
 /// A sphere that holds the shape (its own coordinates).
 fn bound(shape: &str, r: &[f64]) -> Option<(V3, f64)> {
     let p = |k: usize| -> Option<V3> { Some([*r.get(k)?, *r.get(k + 1)?, *r.get(k + 2)?]) };
-    let dist = |a: V3, b: V3| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    let dist = |a: V3, b: V3| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
     match shape {
         "sphere" | "bubble" => Some((p(0)?, r.get(3)?.abs())),
         "polygon" => {
@@ -393,18 +421,28 @@ fn bound(shape: &str, r: &[f64]) -> Option<(V3, f64)> {
                     c[a] += r[3 * k + a] / n as f64;
                 }
             }
-            let rad = (0..n).map(|k| dist(c, p(3 * k).unwrap_or(c))).fold(0.0, f64::max);
+            let rad = (0..n)
+                .map(|k| dist(c, p(3 * k).unwrap_or(c)))
+                .fold(0.0, f64::max);
             Some((c, rad))
         }
         "ring" => Some((p(0)?, r.get(6)?.abs().max(r.get(7)?.abs()))),
         "cylinder" | "tube" => {
             let (a, b) = (p(0)?, p(3)?);
-            let c = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0, (a[2] + b[2]) / 2.0];
+            let c = [
+                (a[0] + b[0]) / 2.0,
+                (a[1] + b[1]) / 2.0,
+                (a[2] + b[2]) / 2.0,
+            ];
             Some((c, (dist(a, b).powi(2) / 4.0 + r.get(6)?.powi(2)).sqrt()))
         }
         "cone" | "cup" => {
             let (a, b) = (p(0)?, p(3)?);
-            let c = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0, (a[2] + b[2]) / 2.0];
+            let c = [
+                (a[0] + b[0]) / 2.0,
+                (a[1] + b[1]) / 2.0,
+                (a[2] + b[2]) / 2.0,
+            ];
             let rr = r.get(6)?.abs().max(r.get(7)?.abs());
             Some((c, (dist(a, b).powi(2) / 4.0 + rr * rr).sqrt()))
         }
@@ -458,15 +496,21 @@ impl Xform {
         let mut x = Xform::identity();
         let mut k = 0;
         let num = |k: usize| -> Result<f64, String> {
-            let w = args.get(k).ok_or_else(|| format!("transform option '{}' lacks its value", args[k - 1]))?;
-            w.parse::<f64>().map_err(|_| format!("transform value '{w}' is not a number"))
+            let w = args
+                .get(k)
+                .ok_or_else(|| format!("transform option '{}' lacks its value", args[k - 1]))?;
+            w.parse::<f64>()
+                .map_err(|_| format!("transform value '{w}' is not a number"))
         };
         while k < args.len() {
             let step = match args[k].as_str() {
                 "-t" => {
                     let t = [num(k + 1)?, num(k + 2)?, num(k + 3)?];
                     k += 4;
-                    Xform { t, ..Xform::identity() }
+                    Xform {
+                        t,
+                        ..Xform::identity()
+                    }
                 }
                 a @ ("-rx" | "-ry" | "-rz") => {
                     let (s, c) = num(k + 1)?.to_radians().sin_cos();
@@ -476,7 +520,10 @@ impl Xform {
                         "-ry" => [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]],
                         _ => [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
                     };
-                    Xform { m, ..Xform::identity() }
+                    Xform {
+                        m,
+                        ..Xform::identity()
+                    }
                 }
                 "-s" => {
                     let f = num(k + 1)?;
@@ -496,7 +543,10 @@ impl Xform {
                         _ => 2,
                     };
                     m[i][i] = -1.0;
-                    Xform { m, ..Xform::identity() }
+                    Xform {
+                        m,
+                        ..Xform::identity()
+                    }
                 }
                 other => {
                     return Err(format!(
@@ -556,11 +606,17 @@ mod tests {
 
     #[test]
     fn transforms_compose_in_order() {
-        let a: Vec<String> = "-rz 90 -t 1 0 0 -s 2".split(' ').map(String::from).collect();
+        let a: Vec<String> = "-rz 90 -t 1 0 0 -s 2"
+            .split(' ')
+            .map(String::from)
+            .collect();
         let x = Xform::parse(&a).unwrap();
         let p = x.apply([1.0, 0.0, 0.0]);
         // (1,0,0) → rz 90 → (0,1,0) → +x → (1,1,0) → ×2 → (2,2,0)
-        assert!((p[0] - 2.0).abs() < 1e-12 && (p[1] - 2.0).abs() < 1e-12 && p[2].abs() < 1e-12, "{p:?}");
+        assert!(
+            (p[0] - 2.0).abs() < 1e-12 && (p[1] - 2.0).abs() < 1e-12 && p[2].abs() < 1e-12,
+            "{p:?}"
+        );
         assert_eq!(x.scale, 2.0);
         assert!(Xform::parse(&["-a".to_string(), "3".to_string()]).is_err());
     }

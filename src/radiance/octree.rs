@@ -16,9 +16,16 @@ const MAGIC_BASE: i64 = 4 * 8 + 251;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     #[error("{}: {source}", path.display())]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("{}: not a Radiance octree at byte {offset}: {what}", path.display())]
-    Format { path: PathBuf, offset: usize, what: String },
+    Format {
+        path: PathBuf,
+        offset: usize,
+        what: String,
+    },
 }
 
 /// One object of a frozen octree's scene.
@@ -76,7 +83,10 @@ impl Cursor<'_> {
         }
     }
     fn byte(&mut self) -> Result<u8, Error> {
-        let c = *self.b.get(self.pos).ok_or_else(|| self.err("the file ends early (truncated octree)"))?;
+        let c = *self
+            .b
+            .get(self.pos)
+            .ok_or_else(|| self.err("the file ends early (truncated octree)"))?;
         self.pos += 1;
         Ok(c)
     }
@@ -169,12 +179,18 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, Error> {
         path: path.to_path_buf(),
         source,
     })?;
-    let mut c = Cursor { b: &b, pos: 0, path };
+    let mut c = Cursor {
+        b: &b,
+        pos: 0,
+        path,
+    };
     let header = read_header(&mut c, "Radiance_tmesh")?;
     let magic = c.int(2)?;
     let object_size = magic - MESH_MAGIC_BASE;
     if !(1..=8).contains(&object_size) {
-        return Err(c.err(format!("magic number {magic} is no mesh format this reader knows")));
+        return Err(c.err(format!(
+            "magic number {magic} is no mesh format this reader knows"
+        )));
     }
     let object_size = object_size as usize;
     let mut cube_origin = [0.0; 3];
@@ -201,7 +217,9 @@ pub fn parse(b: &[u8], path: &Path) -> Result<Octree, Error> {
     let magic = c.int(2)?;
     let object_size = magic - MAGIC_BASE;
     if !(1..=8).contains(&object_size) {
-        return Err(c.err(format!("magic number {magic} is no octree format this reader knows")));
+        return Err(c.err(format!(
+            "magic number {magic} is no octree format this reader knows"
+        )));
     }
     let object_size = object_size as usize;
     let mut cube_origin = [0.0; 3];
@@ -264,7 +282,10 @@ fn read_scene(c: &mut Cursor, object_size: usize) -> Result<Vec<Object>, Error> 
             .ok_or_else(|| Error::Format {
                 path: path.to_path_buf(),
                 offset: at,
-                what: format!("object of type number {t}, beyond the {} types listed", types.len()),
+                what: format!(
+                    "object of type number {t}, beyond the {} types listed",
+                    types.len()
+                ),
             })?
             .clone();
         let at = c.pos;
@@ -276,7 +297,10 @@ fn read_scene(c: &mut Cursor, object_size: usize) -> Result<Vec<Object>, Error> 
                 return Err(Error::Format {
                     path: path.to_path_buf(),
                     offset: at,
-                    what: format!("object {} has modifier number {m}, not an earlier object", objects.len()),
+                    what: format!(
+                        "object {} has modifier number {m}, not an earlier object",
+                        objects.len()
+                    ),
                 });
             }
         };
@@ -390,7 +414,9 @@ mod tests {
     fn truncation_and_damage_are_errors() {
         let b = frozen_bytes();
         for cut in [10, 60, 80, b.len() - 1] {
-            let e = parse(&b[..cut], Path::new("t.oct")).unwrap_err().to_string();
+            let e = parse(&b[..cut], Path::new("t.oct"))
+                .unwrap_err()
+                .to_string();
             assert!(e.contains("t.oct") && e.contains("byte"), "{e}");
         }
         let mut bad = b.clone();
