@@ -302,3 +302,47 @@ fn the_demo_sun_only_room() {
     eprintln!("demo sun-only room, 21 June: exitance / (τ E) = {r:.5}");
     assert!((r - 1.0).abs() < 0.01, "exitance / (τ E) = {r}");
 }
+
+#[test]
+fn the_octree_reader_agrees_with_oconv() {
+    // What oconv -f stores, read back: types, modifiers, names, string and real arguments.
+    let d = tempfile::tempdir().unwrap();
+    let text = "void brightfunc dim 2 half half.cal 0\n0\n\
+                dim light solar 0 0 3 123456.789 0.001 -2.5e-7\n\
+                inherit alias sol-alias solar\n\
+                sol-alias source sun 0 0 4 0.3 -0.8 0.5 0.533\n\
+                void plastic grey 0 0 5 0.5 0.5 0.5 0 0\n\
+                grey polygon floor 0 0 12 -1 -1 0  1 -1 0  1 1 0  -1 1 0\n";
+    std::fs::write(d.path().join("a.rad"), text).unwrap();
+    std::fs::write(d.path().join("half.cal"), "half = 0.5;\n").unwrap();
+    let oct = d.path().join("a.oct");
+    let o = Command::new(engine().program("oconv")).args(["-f", "a.rad"]).current_dir(d.path()).env("RAYPATH", raypath()).output().unwrap();
+    assert!(o.status.success());
+    std::fs::write(&oct, o.stdout).unwrap();
+    let t = cfsrad::radiance::octree::read(&oct).unwrap();
+    assert!(t.frozen());
+    let got: Vec<(&str, Option<usize>, &str)> = t.objects.iter().map(|o| (o.otype.as_str(), o.modifier, o.name.as_str())).collect();
+    assert_eq!(
+        got,
+        vec![
+            ("brightfunc", None, "dim"),
+            ("light", Some(0), "solar"),
+            ("alias", Some(1), "sol-alias"),
+            ("source", Some(2), "sun"),
+            ("plastic", None, "grey"),
+            ("polygon", Some(4), "floor"),
+        ]
+    );
+    assert_eq!(t.objects[0].sargs, vec!["half", "half.cal"]);
+    for (v, want) in t.objects[1].rargs.iter().zip([123456.789, 0.001, -2.5e-7]) {
+        // 31 bits of mantissa
+        assert!((v - want).abs() <= 1e-9 * want.abs(), "{v} vs {want}");
+    }
+    assert_eq!(t.objects[5].rargs.len(), 12);
+    // Without -f: the scene file's name, no objects.
+    let o = Command::new(engine().program("oconv")).args(["a.rad"]).current_dir(d.path()).env("RAYPATH", raypath()).output().unwrap();
+    std::fs::write(&oct, o.stdout).unwrap();
+    let t = cfsrad::radiance::octree::read(&oct).unwrap();
+    assert_eq!(t.files, vec!["a.rad"]);
+    assert!(t.objects.is_empty() && t.object_count == 6);
+}
