@@ -509,3 +509,124 @@ fn rebin_of_a_matrix_file_conserves_each_column() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(bad.status.code() == Some(1) && err.contains("unknown basis 'nope'") && !d.path().join("x.xml").exists(), "{err}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Klems from geometry, as genBSDF makes them: mirror slats from genblinds, rays sent through
+// the device for each incident Klems patch with rcontrib, light binned by its exit direction.
+
+/// rcontrib bin of the exit direction in Klems Full, |Dz| folding both hemispheres
+/// (our own expression of conventions.md §3).
+const KLEMS_BIN: &str = "mod(a, b) : a - floor(a/b)*b; t = acos(if(Dz, Dz, -Dz))*180/PI; p = atan2(Dy, Dx)*180/PI; ph = if(-p, p + 360, p); az(n, s) = s + mod(floor(ph*n/360 + .5), n); kb = if(t-75, az(12,133), if(t-65, az(16,117), if(t-55, az(24,93), if(t-45, az(24,69), if(t-35, az(24,45), if(t-25, az(20,25), if(t-15, az(16,9), if(t-5, az(8,1), 0))))))));";
+
+/// Transmission through the slat device, z from −0.0354 to 0 (front = +z = the room side):
+/// light going down (`down`) is `Transmission Back`, going up `Transmission Front`.
+fn slat_block(dir: &Path, down: bool, n: usize) -> Matrix {
+    use rand::Rng;
+    let k = basis::standard(KLEMS_FULL);
+    let mut rng = cb::seeded(if down { 21 } else { 22 });
+    let mut rays = String::new();
+    for i in 0..k.len() {
+        for _ in 0..n {
+            let c = k.sample(i, rng.r#gen(), rng.r#gen());
+            let d = if down { [c[0], c[1], -c[2]] } else { c };
+            let (x, y) = (rng.r#gen::<f64>() - 0.5, rng.r#gen::<f64>() - 0.5);
+            let z = if down { 0.0 } else { -0.0354 };
+            rays.push_str(&format!("{} {} {} {} {} {}\n", x - d[0], y - d[1], z - d[2], d[0], d[1], d[2]));
+        }
+    }
+    let mut c = cb::engine().command("rcontrib");
+    c.args(["-h", "-fa", "-c", &n.to_string(), "-e", KLEMS_BIN, "-bn", "145", "-b", "kb", "-m", if down { "bg" } else { "fg" }, "-ab", "0", "-lr", "12"]);
+    c.arg(dir.join("device.oct")).current_dir(dir).env("RAYPATH", cm::raypath());
+    c.stdin(std::process::Stdio::piped()).stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped());
+    let mut child = c.spawn().unwrap();
+    let mut pipe = child.stdin.take().unwrap();
+    let w = std::thread::spawn(move || {
+        use std::io::Write;
+        pipe.write_all(rays.as_bytes()).unwrap();
+    });
+    let o = child.wait_with_output().unwrap();
+    w.join().unwrap();
+    assert!(o.status.success(), "rcontrib: {}", String::from_utf8_lossy(&o.stderr));
+    let v: Vec<f64> = String::from_utf8_lossy(&o.stdout).split_whitespace().map(|x| x.parse().unwrap()).collect();
+    assert_eq!(v.len(), 145 * 145 * 3);
+    let w = k.proj_solid_angles();
+    let mut m = Matrix::zeros(k.clone(), k.clone());
+    for i in 0..145 {
+        for o in 0..145 {
+            let p = &v[(i * 145 + o) * 3..];
+            m.set(o, i, (0.265 * p[0] + 0.670 * p[1] + 0.065 * p[2]) / w[o]);
+        }
+    }
+    m
+}
+
+#[test]
+fn klems_from_slat_geometry_front_back_and_mkillum() {
+    let d = tempfile::tempdir().unwrap();
+    let mut g = cb::engine().command("genblinds");
+    g.args(["mirr", "slats", "0.05", "4", "4", "80", "45"]);
+    let slats = cb::run(g);
+    std::fs::write(d.path().join("slats0.rad"), slats).unwrap();
+    let mut x = cb::engine().command("xform");
+    // Slats along x, stacked along y (up), depth along z, front face at z = 0.
+    x.args(["-rz", "90", "-rx", "90", "-t", "2", "2", "-0.0354"]).arg(d.path().join("slats0.rad"));
+    let dev = format!(
+        "void mirror mirr 0 0 3 .8 .8 .8\n{}\nvoid glow fg 0 0 4 1 1 1 0\nfg source fs 0 0 4 0 0 1 180\nvoid glow bg 0 0 4 1 1 1 0\nbg source bs 0 0 4 0 0 -1 180\n",
+        cb::run(x)
+    );
+    std::fs::write(d.path().join("device.rad"), dev).unwrap();
+    cm::oconv(d.path(), &["device.rad"], "device.oct");
+    let (front, back) = (slat_block(d.path(), false, 256), slat_block(d.path(), true, 256));
+    // Mirror slats are reciprocal: the two blocks agree up to sampling noise.
+    let both = cb::wrap_bsdf(d.path(), "slats", "kf", &[(Direction::TransmissionFront, &front), (Direction::TransmissionBack, &back)]);
+    let j = ours_json(&both);
+    let tb = &j["transmission_blocks"];
+    let up = upstream_reciprocity(&both);
+    let u = up.iter().find(|(l, _)| l == "Transmission").unwrap().1;
+    let t = &j["reciprocity"]["transmission"];
+    eprintln!("slats: uniform sky front {:.4}, back {:.4} ({:+.2} %); reciprocity ours {t}, checkBSDF {u:?}", tb["uniform_sky_front"], tb["uniform_sky_back"], tb["uniform_sky_pct"]);
+    // 145 × 256 rays per block: each uniform-sky value has a binomial spread of about 0.7 %
+    // (√(τ(1−τ)/N)/τ), their difference about 1 %; 3 % is three of those.
+    assert!(tb["uniform_sky_pct"].as_f64().unwrap().abs() < 3.0, "{tb}");
+    for (k, key) in ["min_pct", "avg_pct", "max_pct"].iter().enumerate() {
+        assert!((t[key].as_f64().unwrap() - u[k]).abs() <= 0.15, "checkBSDF {u:?}, ours {t}");
+    }
+    // Light from above reaches the room (the slats tilt so), from below it is blocked more.
+    let k = basis::standard(KLEMS_FULL);
+    let tau = analysis::hemispherical(&front);
+    let at = |t: f64, p: f64| tau[k.patch_of_angles(t, p).unwrap()];
+    eprintln!("slats: τ at 40° from above {:.3}, from below {:.3}", at(40.0, 270.0), at(40.0, 90.0));
+    assert!((at(40.0, 270.0) - at(40.0, 90.0)).abs() > 0.1);
+
+    // genBSDF's usual output, back only: mkillum against the BSDF material, uniform sky.
+    cb::wrap_bsdf(d.path(), "back", "kf", &[(Direction::TransmissionBack, &back)]);
+    let sky = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
+    let win = "#@mkillum i=void c=d d=back.xml s=32\nvoid polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n";
+    let out = cm::mkillum_in(d.path(), &[sky, BOX, win], win, &["-u-", "-ab", "0"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    std::fs::write(d.path().join("illum.rad"), &out.stdout).unwrap();
+    std::fs::write(d.path().join("sky.rad"), sky).unwrap();
+    std::fs::write(d.path().join("box.rad"), BOX).unwrap();
+    std::fs::write(
+        d.path().join("bsdfwin.rad"),
+        "void BSDF win_bsdf 6 0 back.xml 0 0 1 . 0 0\nwin_bsdf polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n",
+    )
+    .unwrap();
+    let lit = cm::oconv(d.path(), &["sky.rad", "box.rad", "illum.rad"], "lit.oct");
+    let mat = cm::oconv(d.path(), &["sky.rad", "box.rad", "bsdfwin.rad"], "mat.oct");
+    let pts: Vec<([f64; 3], [f64; 3])> = vec![
+        ([2.0, 1.5, 0.0], [0.0, 0.0, 1.0]),
+        ([1.0, 2.5, 0.0], [0.0, 0.0, 1.0]),
+        ([3.0, 3.5, 0.0], [0.0, 0.0, 1.0]),
+        ([2.0, 1.0, 1.5], [0.0, -1.0, 0.0]),
+        ([2.0, 2.0, 2.9], [0.0, 0.0, -1.0]),
+        ([2.5, 4.0, 0.0], [0.0, 0.0, 1.0]),
+        ([0.5, 1.5, 0.5], [0.0, -1.0, 0.0]),
+        ([3.5, 2.0, 1.0], [0.0, -1.0, 0.0]),
+    ];
+    let em = cm::irradiance(d.path(), &lit, &pts, &["-ab", "0", "-ds", "0.02", "-dj", "0"]);
+    let eb = cm::irradiance(d.path(), &mat, &pts, &["-ab", "2", "-ad", "4096", "-as", "0", "-aa", "0", "-lw", "1e-6", "-u-"]);
+    let (mm, mb) = (em.iter().sum::<f64>() / 8.0, eb.iter().sum::<f64>() / 8.0);
+    eprintln!("slats back-only, uniform sky: mean irradiance mkillum {mm:.5}, BSDF material {mb:.5}; {em:.4?} / {eb:.4?}");
+    assert!((mm / mb - 1.0).abs() < 0.05, "mkillum {mm} vs BSDF material {mb}");
+}
