@@ -188,11 +188,11 @@ pub fn reverse(m: &Matrix) -> Matrix {
     let (rc, rr) = (rotated_patches(&m.cols), rotated_patches(&m.rows));
     // f' has rows in m.cols and columns in m.rows.
     let mut out = Matrix::zeros(m.rows.clone(), m.cols.clone());
-    for o in 0..m.ninc() {
-        for i in 0..m.nout() {
+    for (o, ro) in rc.iter().enumerate() {
+        for (i, ri) in rr.iter().enumerate() {
             let mut v = 0.0;
-            for &(a, wa) in &rr[i] {
-                for &(b, wb) in &rc[o] {
+            for &(a, wa) in ri {
+                for &(b, wb) in ro {
                     v += wa * wb * m.get(a, b);
                 }
             }

@@ -29,15 +29,14 @@ fn det(m: &[[f64; 3]; 3]) -> f64 {
 
 fn invert(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
     let d = det(m);
-    let mut r = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
+    // The adjugate (cofactors, transposed) over the determinant.
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
             let (a, b) = ((j + 1) % 3, (j + 2) % 3);
             let (c, e) = ((i + 1) % 3, (i + 2) % 3);
-            r[i][j] = (m[a][c] * m[b][e] - m[a][e] * m[b][c]) / d;
-        }
-    }
-    r
+            (m[a][c] * m[b][e] - m[a][e] * m[b][c]) / d
+        })
+    })
 }
 
 fn solve(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
