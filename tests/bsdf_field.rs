@@ -630,3 +630,48 @@ fn klems_from_slat_geometry_front_back_and_mkillum() {
     eprintln!("slats back-only, uniform sky: mean irradiance mkillum {mm:.5}, BSDF material {mb:.5}; {em:.4?} / {eb:.4?}");
     assert!((mm / mb - 1.0).abs() < 0.05, "mkillum {mm} vs BSDF material {mb}");
 }
+
+#[test]
+fn the_bsdf_material_follows_the_back_block_of_a_two_block_file() {
+    let d = tempfile::tempdir().unwrap();
+    let k = basis::standard(KLEMS_FULL);
+    let front = cb::test_matrix(k.clone(), k.clone(), 0.5, 0.1, 0.1, 3);
+    let mut back = analysis::reverse(&front);
+    back.data.iter_mut().for_each(|v| *v *= 0.7);
+    cb::wrap_bsdf(d.path(), "both", "kf", &[(Direction::TransmissionFront, &front), (Direction::TransmissionBack, &back)]);
+    let sky = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
+    std::fs::write(d.path().join("sky.rad"), sky).unwrap();
+    std::fs::write(d.path().join("box.rad"), BOX).unwrap();
+    std::fs::write(
+        d.path().join("bsdfwin.rad"),
+        "void BSDF win_bsdf 6 0 both.xml 0 0 1 . 0 0\nwin_bsdf polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n",
+    )
+    .unwrap();
+    let pts: Vec<([f64; 3], [f64; 3])> = vec![
+        ([2.0, 1.5, 0.0], [0.0, 0.0, 1.0]),
+        ([1.0, 2.5, 0.0], [0.0, 0.0, 1.0]),
+        ([3.0, 3.5, 0.0], [0.0, 0.0, 1.0]),
+        ([2.0, 1.0, 1.5], [0.0, -1.0, 0.0]),
+        ([2.0, 2.0, 2.9], [0.0, 0.0, -1.0]),
+        ([2.5, 4.0, 0.0], [0.0, 0.0, 1.0]),
+        ([0.5, 1.5, 0.5], [0.0, -1.0, 0.0]),
+        ([3.5, 2.0, 1.0], [0.0, -1.0, 0.0]),
+    ];
+    let mut means = Vec::new();
+    for w in ["f", "b"] {
+        let win = format!("#@mkillum i=void c=d d=both.xml s=32 w={w}\nvoid polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n");
+        let out = cm::mkillum_in(d.path(), &[sky, BOX, &win], &win, &["-u-", "-ab", "0"]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        std::fs::write(d.path().join(format!("illum_{w}.rad")), &out.stdout).unwrap();
+        let lit = cm::oconv(d.path(), &["sky.rad", "box.rad", &format!("illum_{w}.rad")], "lit.oct");
+        let e = cm::irradiance(d.path(), &lit, &pts, &["-ab", "0", "-ds", "0.02", "-dj", "0"]);
+        means.push(e.iter().sum::<f64>() / 8.0);
+    }
+    let mat = cm::oconv(d.path(), &["sky.rad", "box.rad", "bsdfwin.rad"], "mat.oct");
+    let eb = cm::irradiance(d.path(), &mat, &pts, &["-ab", "2", "-ad", "4096", "-as", "0", "-aa", "0", "-lw", "1e-6", "-u-"]);
+    let mb = eb.iter().sum::<f64>() / 8.0;
+    eprintln!("two blocks (back = 0.7 × reversed front): mean irradiance mkillum w=f {:.5}, w=b {:.5}, BSDF material {mb:.5}", means[0], means[1]);
+    // The material follows the back block (findings §3), not the front one 30 % above it.
+    assert!((mb / means[1] - 1.0).abs() < 0.05, "BSDF material {mb} vs w=b {}", means[1]);
+    assert!(mb / means[0] < 0.85, "BSDF material {mb} vs w=f {}", means[0]);
+}
