@@ -675,3 +675,38 @@ fn the_bsdf_material_follows_the_back_block_of_a_two_block_file() {
     assert!((mb / means[1] - 1.0).abs() < 0.05, "BSDF material {mb} vs w=b {}", means[1]);
     assert!(mb / means[0] < 0.85, "BSDF material {mb} vs w=f {}", means[0]);
 }
+
+#[test]
+fn front_only_anisotropic_tree_to_klems_agrees_with_bsdf2klems() {
+    // bsdf2ttree +forward: a `Transmission Front` tree, the lobe shifted off the straight
+    // direction along x, so that a wrong orientation of the conversion shows.
+    let d = tempfile::tempdir().unwrap();
+    let mut c = cb::engine().command("bsdf2ttree");
+    c.args(["-g", "4", "-t", "0", "+forward", "-backward", "-e"]);
+    c.arg("tf(ix,iy,iz,ox,oy,oz)=if(-iz*oz, 0.1/PI+0.3*exp(-((ox+ix-0.3)^2+(oy+iy)^2)/0.05)/PI/0.05, 0);").arg("tf");
+    let tree = d.path().join("ff.xml");
+    std::fs::write(&tree, cb::run(c)).unwrap();
+    let ours = d.path().join("ours.xml");
+    let out = cfsrad().arg("rebin").arg(&tree).arg("-o").arg(&ours).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut c = cb::engine().command("bsdf2klems");
+    c.args(["-n", "64"]).arg(&tree);
+    let theirs = d.path().join("theirs.xml");
+    std::fs::write(&theirs, cb::run(c)).unwrap();
+    for dir in [Direction::TransmissionFront, Direction::TransmissionBack] {
+        let (x, y) = (klems_block(&ours, dir), klems_block(&theirs, dir));
+        let (tx, ty) = (analysis::hemispherical(&x), analysis::hemispherical(&y));
+        let mean = tx.iter().zip(&ty).map(|(p, q)| (p / q - 1.0).abs()).sum::<f64>() / tx.len() as f64;
+        let w = x.rows.proj_solid_angles();
+        let (mut num, mut den) = (0.0, 0.0);
+        for o in 0..x.nout() {
+            for i in 0..x.ninc() {
+                num += (x.get(o, i) - y.get(o, i)).abs() * w[o];
+                den += y.get(o, i) * w[o];
+            }
+        }
+        eprintln!("{}: mean per-column τ difference {:.2} %, element-wise L1 {:.2} %", dir.as_str(), 100.0 * mean, 100.0 * num / den);
+        // Measured 1.2 % and 4.5 % (bsdf2klems -n 64 carries about 1 % of its own noise).
+        assert!(mean < 0.025 && num / den < 0.06, "{}: {mean} {}", dir.as_str(), num / den);
+    }
+}
