@@ -86,9 +86,9 @@ pub struct Speed {
     pub sensors: usize,
     pub inner: usize,
     pub hours: usize,
-    /// Our product, one channel (the skies are grey).
+    /// Our product, one channel (the skies are grey), best of three.
     pub ours_grey_s: f64,
-    /// Our product for three channels (dctimestep's work).
+    /// Our product for three channels (dctimestep's work): three products, timed together.
     pub ours_rgb_s: f64,
     /// dctimestep on the same matrices (files written in its float format), run time of
     /// the program including reading them.
@@ -99,14 +99,17 @@ pub struct Speed {
 
 /// Times our product against `dctimestep M.mtx S.mtx` on the same matrices, in one run.
 pub fn measure(engine: &Engine, dir: &Path, m: &Mat, s: &Mat) -> anyhow::Result<Speed> {
-    let t = Instant::now();
-    let c = product(m, s);
-    let ours_grey_s = t.elapsed().as_secs_f64();
-    let t = Instant::now();
+    // Best of three (the machine is shared); three channels = three products.
+    let mut c = Mat::zeros(0, 0);
+    let mut ours_grey_s = f64::INFINITY;
+    let mut ours_rgb_s = 0.0;
     for _ in 0..3 {
-        std::hint::black_box(product(m, s));
+        let t = Instant::now();
+        c = std::hint::black_box(product(m, s));
+        let dt = t.elapsed().as_secs_f64();
+        ours_grey_s = ours_grey_s.min(dt);
+        ours_rgb_s += dt;
     }
-    let ours_rgb_s = t.elapsed().as_secs_f64();
     let (mp, sp) = (dir.join("bench_dc.mtx"), dir.join("bench_sky.mtx"));
     write_rmtx(&mp, m)?;
     write_rmtx(&sp, s)?;

@@ -16,13 +16,22 @@ pub struct Args {
     /// Also time the 8760-hour time step against upstream dctimestep.
     #[arg(long)]
     pub bench: bool,
+    /// Number of sunny check hours (default 12, --quick 3; 0 for none).
+    #[arg(long)]
+    pub sunny_checks: Option<usize>,
+    /// Number of overcast check hours (default 2, --quick 1).
+    #[arg(long)]
+    pub overcast_checks: Option<usize>,
     /// Output directory.
     #[arg(long, default_value = "annual-out")]
     pub out: PathBuf,
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
-    let v = crate::annual::run(&crate::annual::Options { weather: a.weather, xml: a.xml, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: None })?;
+    let mut st = crate::annual::Settings::new(a.quick);
+    st.sunny_checks = a.sunny_checks.unwrap_or(st.sunny_checks);
+    st.overcast_checks = a.overcast_checks.unwrap_or(st.overcast_checks);
+    let v = crate::annual::run(&crate::annual::Options { weather: a.weather, xml: a.xml, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: Some(st) })?;
     for m in crate::annual::METHODS {
         let r = &v["methods"][m];
         eprintln!("{m:>12}: DA {:.1} %  sDA {:.1} %  UDI {:.1} %  ASE {:.1} %  ({:.0} s)", r["DA_mean"].as_f64().unwrap_or(0.0), r["sDA"].as_f64().unwrap_or(0.0), r["UDI_mean"].as_f64().unwrap_or(0.0), r["ASE"].as_f64().unwrap_or(0.0), r["wall_s"].as_f64().unwrap_or(0.0));
