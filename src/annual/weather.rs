@@ -242,8 +242,15 @@ pub fn wea_text(w: &Weather) -> String {
     t
 }
 
-/// A synthetic weather file for tests and examples: `days` days from 1 January at the site,
-/// clear-ish skies on even days, overcast (diffuse only) on odd days, as EPW text.
+/// Every (month, day) of a non-leap year.
+pub fn year_days() -> Vec<(u32, u32)> {
+    (1..=12u32).flat_map(|m| (1..=DAYS[m as usize - 1]).map(move |d| (m, d))).collect()
+}
+
+/// A synthetic weather file for tests and examples, as EPW text: the given days at the
+/// site, the n-th day clear (direct 750, diffuse 90 W/m² at noon) when n is even and
+/// overcast (diffuse 220 W/m² at noon) when odd, both shaped 1 − x² over 6:30–17:30.
+/// Not a climate: the same day shape all year.
 pub fn synthetic_epw(site: &Site, days: &[(u32, u32)]) -> String {
     let mut t = format!(
         "LOCATION,{},-,-,synthetic,000000,{},{},{},{}\n",

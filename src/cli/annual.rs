@@ -5,8 +5,12 @@ use std::path::PathBuf;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Weather file: EnergyPlus .epw or Radiance .wea.
-    #[arg(long)]
-    pub weather: PathBuf,
+    #[arg(long, required_unless_present = "write_synthetic_epw")]
+    pub weather: Option<PathBuf>,
+    /// Write a synthetic year at Lausanne (clear and overcast days alternating; not a
+    /// climate) as an EPW file, and stop.
+    #[arg(long, value_name = "FILE")]
+    pub write_synthetic_epw: Option<PathBuf>,
     /// The CFS as a BSDF XML file (default: the demo's synthetic sample, not measured).
     #[arg(long)]
     pub xml: Option<PathBuf>,
@@ -28,10 +32,19 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
+    use crate::annual::weather;
+    if let Some(p) = &a.write_synthetic_epw {
+        let site = weather::Site { name: "Lausanne (synthetic)".into(), latitude: 46.52, longitude_east: 6.57, timezone_hours: 1.0, elevation_m: 400.0 };
+        crate::fsutil::write_bytes_atomic(p, weather::synthetic_epw(&site, &weather::year_days()).as_bytes())
+            .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+        eprintln!("wrote a synthetic year (8760 hours, NOT measured weather) to {}", p.display());
+        return Ok(0);
+    }
+    let Some(weather) = a.weather else { anyhow::bail!("--weather FILE.epw|FILE.wea is needed") };
     let mut st = crate::annual::Settings::new(a.quick);
     st.sunny_checks = a.sunny_checks.unwrap_or(st.sunny_checks);
     st.overcast_checks = a.overcast_checks.unwrap_or(st.overcast_checks);
-    let v = crate::annual::run(&crate::annual::Options { weather: a.weather, xml: a.xml, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: Some(st) })?;
+    let v = crate::annual::run(&crate::annual::Options { weather, xml: a.xml, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: Some(st) })?;
     for m in crate::annual::METHODS {
         let r = &v["methods"][m];
         eprintln!("{m:>12}: DA {:.1} %  sDA {:.1} %  UDI {:.1} %  ASE {:.1} %  ({:.0} s)", r["DA_mean"].as_f64().unwrap_or(0.0), r["sDA"].as_f64().unwrap_or(0.0), r["UDI_mean"].as_f64().unwrap_or(0.0), r["ASE"].as_f64().unwrap_or(0.0), r["wall_s"].as_f64().unwrap_or(0.0));
