@@ -136,9 +136,10 @@ fn few_days_contract_and_physics() {
     }
     // The sun swept through the clear day in 10-minute steps: spread by x=i the CFS's sun
     // part moves with the sun; held in its patch it jumps at patch edges. Same V and T on
-    // both sides, so the difference is the spreading alone (measured 13 % against 34 %).
+    // both sides, so the difference is the spreading alone (measured here 11 % against 27 %).
     let sw = &j["sun_sweep"];
     let (a, b) = (sw["cfsrad_max_step"].as_f64().unwrap(), sw["patch_constant_max_step"].as_f64().unwrap());
+    eprintln!("sun sweep: x=i {a:.3}, patch-constant {b:.3}");
     assert!(a > 0.0 && a < 0.6 * b, "x=i step {a}, patch-constant step {b}");
     // Check hours against the truth (our mkillum + rtrace on that hour's gendaylit sky).
     let checks = j["check_hours"].as_array().unwrap();
