@@ -176,3 +176,79 @@ fn bad_cfs_file_is_an_error_and_leaves_no_contract_files() {
         assert!(!out.join(f).exists(), "{f} written by a failed run");
     }
 }
+
+/// D under a sky of radiance 1 everywhere (ground included): each incident patch receives
+/// exactly its projected solid angle, whatever the rays (every ray ends on the glow).
+/// And V at -ab 1 (what a sensor sees of the window glow) against the exact view-factor
+/// integral of a radiance-1 rectangle.
+#[test]
+fn incident_and_view_matrices_against_exact_answers() {
+    use cfsrad::annual::{dc, office::Office};
+    use cfsrad::basis::{EPFL_TREGENZA, KLEMS_FULL, standard};
+    let engine = cfsrad::engine::Engine::ensure().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let office = Office::leso(1.0);
+    std::fs::write(d.path().join("room.rad"), office.room_text()).unwrap();
+    std::fs::write(d.path().join("dc.rad"), office.dc_text()).unwrap();
+    let oct = d.path().join("dc.oct");
+    cfsrad::radiance::oconv::Oconv::new().input(d.path().join("room.rad")).input(d.path().join("dc.rad")).cwd(d.path()).build(engine, &oct).unwrap();
+    let cols = standard(EPFL_TREGENZA);
+    let m = dc::incident_matrix(engine, &oct, d.path(), office.cfs_rect(), &cols, 1, 16, 3).unwrap();
+    for i in 0..cols.len() {
+        let s: f64 = (0..m.cols).map(|p| m.at(i, p) as f64).sum();
+        let w = cols.proj_solid_angle(i);
+        assert!((s - w).abs() < 1e-5 * w.max(1e-3) + 1e-6, "patch {i}: {s} against {w}");
+    }
+    // Sensors 1 m and 2 m from the façade, facing up; the window x 0.1..3.35, z 2.1..2.7.
+    let sensors = [[1.725, 1.0, 0.8, 0.0, 0.0, 1.0], [1.725, 2.0, 0.8, 0.0, 0.0, 1.0]];
+    let kl = standard(KLEMS_FULL);
+    let sm = dc::sensor_matrices(engine, &oct, d.path(), &sensors, &kl, 1, 1, 65536).unwrap();
+    let (x0, x1, z0, z1) = office.cfs_rect();
+    for (s, p) in sensors.iter().enumerate() {
+        // E = ∫ cosθ_s cosθ_w / r² dA over the window (radiance 1), on a 400 × 100 grid.
+        let (n, k) = (400, 100);
+        let mut exact = 0.0;
+        for a in 0..n {
+            for b in 0..k {
+                let q = [x0 + (a as f64 + 0.5) * (x1 - x0) / n as f64, 0.0, z0 + (b as f64 + 0.5) * (z1 - z0) / k as f64];
+                let v = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+                let r2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+                let r = r2.sqrt();
+                exact += (v[2] / r) * (-v[1] / r) / r2 * (x1 - x0) * (z1 - z0) / (n * k) as f64;
+            }
+        }
+        let got: f64 = (0..kl.len()).map(|o| sm.v.at(s, o) as f64).sum();
+        eprintln!("sensor {s}: V {got:.5}, exact {exact:.5}, share of the hemisphere {:.3}", exact / std::f64::consts::PI);
+        // 65536 samples, 4-6 % of them on the window: at most 2 % (1σ) noise even without
+        // the stratification rcontrib applies; 3σ allowed.
+        assert!((got / exact - 1.0).abs() < 0.06, "sensor {s}: V sums to {got}, exact {exact}");
+    }
+}
+
+/// The sun on the incident patches: all of E_n·cos θ·(unshadowed share), spread over the
+/// patches around its propagation direction (x=i) or in one patch; none from behind.
+#[test]
+fn sun_columns_keep_the_suns_irradiance() {
+    use cfsrad::annual::sky::Sun;
+    use cfsrad::annual::{sun_columns, sun_columns_patch};
+    use cfsrad::basis::{EPFL_TREGENZA, standard};
+    let b = standard(EPFL_TREGENZA);
+    let n = |v: [f64; 3]| {
+        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        [v[0] / l, v[1] / l, v[2] / l]
+    };
+    // Toward the sun: south-east and high, south and low, and north (behind the façade).
+    let suns: Vec<Option<Sun>> = [[0.4, -0.6, 0.7], [0.0, -0.9, 0.3], [0.0, 0.8, 0.6]]
+        .iter()
+        .map(|&d| Some(Sun { dir: n(d), radiance: 1e6, solid_angle: 6.8e-5 }))
+        .chain([None])
+        .collect();
+    let vis = [1.0, 0.5, 1.0];
+    for m in [sun_columns(&b, &suns, &vis), sun_columns_patch(&b, &suns, &vis)] {
+        for (h, s) in suns.iter().enumerate() {
+            let total: f64 = (0..b.len()).map(|i| m.at(i, h) as f64).sum();
+            let want = s.map(|s| (s.normal_irradiance() * (-s.dir[1]).max(0.0) * vis[h]) as f32 as f64).unwrap_or(0.0);
+            assert!((total - want).abs() <= 1e-5 * want.max(1.0), "hour {h}: {total} against {want}");
+        }
+    }
+}
