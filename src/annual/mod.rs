@@ -256,6 +256,7 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
     let mut years: Vec<Year> = Vec::new();
     let mut speed = None;
     let vt_ours;
+    let (d_ours, esun_all, tk_keep, d_klems, esun_k_all);
     let vt_klems;
 
     // cfsrad.
@@ -266,7 +267,9 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         let vt = timestep::product(&sm.v, &tm);
         vt_ours = Some(vt.clone());
         let vtd = timestep::product(&vt, &d);
+        d_ours = d.clone();
         let esun = sun_columns(&t.cols, &suns, &visible);
+        esun_all = esun.clone();
         // One product for the year: [V·T·D + C | V·T | C] · [s; e_sun; d].
         // One product for the year: [V·T·D + C | V·T | C − C_direct] · [s; e_sun; d], plus the
         // sun straight through the plain glazing.
@@ -311,6 +314,9 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         let c5 = Clock::start();
         let sky_part = threephase::dctimestep(engine, &tp_dir, &v, &klems_xml, &d, &sky_s_m)?;
         let esun_k = sun_columns_patch(&tk.cols, &suns, &visible);
+        esun_k_all = esun_k.clone();
+        d_klems = d.clone();
+        tk_keep = tk.clone();
         let vt = timestep::product(&v, &tkm);
         vt_klems = Some((vt.clone(), tk.cols.clone()));
         let sun_part = timestep::product(&vt, &esun_k);
@@ -325,6 +331,43 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
     // Check hours: the truth, and each method's error.
     let checks = truth::pick(&w, st.sunny_checks, st.overcast_checks);
     let tr = truth::run(engine, &office, &cfs.xml, &w, &checks, &st, &work.join("truth"))?;
+    // The CFS alone (a wall for the plain glazing): its own truth, and each method's CFS
+    // part computed in that room, at the check hours.
+    let alone = if checks.is_empty() {
+        None
+    } else {
+        let off2 = office.cfs_only();
+        let room2 = work.join("room_cfs_only.rad");
+        write(&room2, &off2.room_text())?;
+        let oct2 = work.join("cfs_only.oct");
+        crate::radiance::oconv::Oconv::new().input(&room2).input(work.join("dc.rad")).cwd(&work).build(engine, &oct2)?;
+        let v2 = dc::sensor_matrices(engine, &oct2, &work, &sensors, &t.rows, st.mf, st.ab, st.ad)?.v;
+        let v2k = dc::sensor_matrices(engine, &oct2, &work, &sensors, &kl, st.mf, st.ab, st.ad)?.v;
+        let pick = |m: &Mat| {
+            let mut o = Mat::zeros(m.rows, checks.len());
+            for (c, &h) in checks.iter().enumerate() {
+                for r in 0..m.rows {
+                    o.set(r, c, m.at(r, h));
+                }
+            }
+            o
+        };
+        let (s_c, d_c, e_c, ek_c) = (pick(&sky_s_m), pick(&sky_d_m), pick(&esun_all), pick(&esun_k_all));
+        let vt2 = timestep::product(&v2, &t_mat(t));
+        let vt2k = timestep::product(&v2k, &t_mat(&tk_keep));
+        let ours = timestep::product(&vt2, &add(&timestep::product(&d_ours, &s_c), &e_c));
+        // rfluxmtx's D holds mean radiance per incident patch (dctimestep weighs the BSDF by
+        // Ω_proj itself): × Ω_proj for irradiance, as ours.
+        let mut dk = d_klems.clone();
+        for i in 0..dk.rows {
+            let w = tk_keep.cols.proj_solid_angle(i) as f32;
+            dk.v[i * dk.cols..(i + 1) * dk.cols].iter_mut().for_each(|x| *x *= w);
+        }
+        let three = timestep::product(&vt2k, &timestep::product(&dk, &add(&s_c, &d_c)));
+        let five = timestep::product(&vt2k, &add(&timestep::product(&dk, &s_c), &ek_c));
+        let tr2 = truth::run(engine, &off2, &cfs.xml, &w, &checks, &st, &work.join("truth_cfs_only"))?;
+        Some((tr2, [ours, three, five]))
+    };
     let mut check_json = Vec::new();
     for (k, &h) in checks.iter().enumerate() {
         let hr = &w.hours[h];
@@ -338,7 +381,18 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
             values.insert(m.to_string(), json!(v.iter().sum::<f64>() / ns as f64));
             sensor_values.insert(m.to_string(), json!(v));
         }
+        let cfs_only = alone.as_ref().map(|(tr2, parts)| {
+            let mut e = serde_json::Map::new();
+            let mut mean = serde_json::Map::new();
+            for (m, p) in METHODS.iter().zip(parts) {
+                let v: Vec<f64> = (0..ns).map(|s| (p.at(s, k) * EFFICACY) as f64).collect();
+                e.insert(m.to_string(), json!(metrics::rmse_rel(&v, &tr2[k])));
+                mean.insert(m.to_string(), json!(v.iter().sum::<f64>() / ns as f64));
+            }
+            json!({ "truth_mean_lux": tr2[k].iter().sum::<f64>() / ns as f64, "rmse_rel": e, "mean_lux": mean })
+        });
         check_json.push(json!({
+            "cfs_only": cfs_only,
             "month": hr.month, "day": hr.day, "hour": hr.hour,
             "sunny": hr.direct_normal > 0.0,
             "truth_mean_lux": truth_v.iter().sum::<f64>() / ns as f64,

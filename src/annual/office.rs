@@ -16,6 +16,8 @@ pub struct Office {
     pub lower: Window,
     pub upper: Window,
     pub grid: Grid,
+    /// The lower (plain) glazing is there; false: a wall in its place (CFS alone).
+    pub plain: bool,
 }
 
 impl Office {
@@ -23,7 +25,7 @@ impl Office {
     pub fn leso(spacing: f64) -> Office {
         let room = crate::demo::room();
         let grid = Grid::work_plane(&room, 0.8, spacing, 0.25);
-        Office { room, lower: crate::demo::lower_window(), upper: crate::demo::upper_window(Pane::Open), grid }
+        Office { room, lower: crate::demo::lower_window(), upper: crate::demo::upper_window(Pane::Open), grid, plain: true }
     }
 
     /// `x y z dx dy dz` per sensor.
@@ -36,8 +38,15 @@ impl Office {
         (self.upper.x0, self.upper.x1, self.upper.z0, self.upper.z1)
     }
 
+    /// The same office with a wall where the plain glazing was: the CFS alone.
+    pub fn cfs_only(&self) -> Office {
+        Office { plain: false, ..self.clone() }
+    }
+
     fn scene(&self) -> Scene {
-        Scene::new().room(self.room.clone()).window(self.lower.clone()).window(self.upper.clone())
+        let s = Scene::new().room(self.room.clone());
+        let s = if self.plain { s.window(self.lower.clone()) } else { s };
+        s.window(self.upper.clone())
     }
 
     /// The room with its materials and the plain glazing (the CFS opening left open).
@@ -76,10 +85,9 @@ impl Office {
     pub fn truth_scene(&self, sky_text: &str, xml: &Path, samples: u32) -> Scene {
         let st = MkillumSettings { samples, extra: vec!["x=i".into()], ..Default::default() };
         let upper = Window { pane: Pane::Cfs { xml: xml.to_path_buf(), settings: st }, ..self.upper.clone() };
-        Scene::new()
-            .room(self.room.clone())
-            .window(self.lower.clone())
-            .window(upper)
+        let s = Scene::new().room(self.room.clone());
+        let s = if self.plain { s.window(self.lower.clone()) } else { s };
+        s.window(upper)
             .add_text("sky", &format!("{}\n{}", sky_text.trim_end(), GLOWS))
     }
 }
