@@ -344,6 +344,14 @@ impl Emitter {
         }
     }
 
+    /// The beam's irradiance on a surface facing `n` wherever it falls (no test of where).
+    pub fn beam_irradiance_unshadowed(&self, n: V3) -> f64 {
+        let Some((sun, tn)) = &self.beam else { return 0.0 };
+        let cs = dot(n, sun.direction);
+        let cw = -dot(sun.direction, self.window.normal());
+        if cs > 0.0 && cw > 0.0 { sun.normal_irradiance() * glass_transmittance(*tn, cw) * cs } else { 0.0 }
+    }
+
     /// The view-factor integral alone (no beam).
     pub fn diffuse_irradiance(&self, p: V3, n: V3, q: Quadrature) -> Converged {
         if let Distribution::Lambertian(l) = self.dist {

@@ -134,17 +134,7 @@ pub fn solve(room: &BoxRoom, emitters: &[Emitter], h: f64, tol_direct: f64) -> R
                 let mut ek = 0.0;
                 for em in emitters {
                     ek += cell_average(em, &rect, normal, q, 4);
-                    if em.beam.is_some() {
-                        let mut s = 0.0;
-                        for a in 0..4 {
-                            for b in 0..4 {
-                                let (u, v) = ((a as f64 + 0.5) / 4.0, (b as f64 + 0.5) / 4.0);
-                                let p = bilinear(&rect, u, v);
-                                s += em.beam_irradiance(p, normal);
-                            }
-                        }
-                        ek += s / 16.0;
-                    }
+                    ek += beam_average(em, &rect, normal);
                 }
                 e[k] = ek;
             }
@@ -205,6 +195,69 @@ fn cell_refine(em: &Emitter, rect: &[V3; 4], normal: V3, q: Quadrature, depth: u
         return mean;
     }
     quarters.iter().zip(&es).map(|(r, e)| cell_refine(em, r, normal, q, depth - 1, *e)).sum::<f64>() / 4.0
+}
+
+/// The beam of plain glazing averaged over a cell, exactly: the window's shadow-cast
+/// footprint on the cell's plane (a convex room has nothing else in the way) clipped to the
+/// cell, its area fraction times the beam's irradiance there.
+fn beam_average(em: &Emitter, rect: &[V3; 4], normal: V3) -> f64 {
+    let Some((sun, _)) = &em.beam else { return 0.0 };
+    let s = sun.direction;
+    let c = centre(rect);
+    let e = em.beam_irradiance_unshadowed(normal);
+    let ds = dot(s, normal);
+    if e == 0.0 || ds <= 0.0 {
+        return 0.0;
+    }
+    // Footprint: each window vertex moved along −s onto the cell's plane.
+    let mut poly: Vec<V3> = em
+        .window
+        .polygon
+        .iter()
+        .map(|q| {
+            let t = dot(sub(*q, c), normal) / ds;
+            [q[0] - t * s[0], q[1] - t * s[1], q[2] - t * s[2]]
+        })
+        .collect();
+    // The window must lie toward the sun from the cell (t > 0 above).
+    if em.window.polygon.iter().any(|q| dot(sub(*q, c), normal) <= 0.0) {
+        return 0.0;
+    }
+    for k in 0..4 {
+        let (a, b) = (rect[k], rect[(k + 1) % 4]);
+        let inward = sub(c, a);
+        let edge = sub(b, a);
+        let m = super::cross(normal, edge);
+        let m = if dot(m, inward) < 0.0 { super::scale(m, -1.0) } else { m };
+        poly = clip(&poly, a, m);
+        if poly.len() < 3 {
+            return 0.0;
+        }
+    }
+    let mut nv = [0.0; 3];
+    for k in 0..poly.len() {
+        nv = super::add(nv, super::cross(poly[k], poly[(k + 1) % poly.len()]));
+    }
+    let area = 0.5 * dot(nv, normal).abs();
+    let cell_area = super::norm(super::cross(sub(rect[1], rect[0]), sub(rect[3], rect[0])));
+    e * area / cell_area
+}
+
+/// The part of a convex polygon on the side of the plane through `a` toward `m`.
+fn clip(poly: &[V3], a: V3, m: V3) -> Vec<V3> {
+    let mut out = Vec::with_capacity(poly.len() + 1);
+    for k in 0..poly.len() {
+        let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
+        let (sp, sq) = (dot(sub(p, a), m), dot(sub(q, a), m));
+        if sp >= 0.0 {
+            out.push(p);
+        }
+        if (sp >= 0.0) != (sq >= 0.0) {
+            let t = sp / (sp - sq);
+            out.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]), p[2] + t * (q[2] - p[2])]);
+        }
+    }
+    out
 }
 
 fn face_normal(f: &Face) -> V3 {
