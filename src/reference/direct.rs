@@ -67,6 +67,11 @@ impl Window {
         Ok(Window { polygon: polygon.to_vec(), frame, area })
     }
 
+    /// A `scene::Window` (façade y = 0, normal +y into the room), up = +Z as mkillum's default.
+    pub fn from_scene(w: &crate::scene::Window) -> Result<Window, Error> {
+        Window::new(&w.vertices(), [0.0, 0.0, 1.0])
+    }
+
     /// The normal into the room.
     pub fn normal(&self) -> V3 {
         self.frame.z
