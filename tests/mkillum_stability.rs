@@ -352,5 +352,6 @@ fn an_octree_that_refers_to_its_scene_files() {
     );
     let r = exitance_ratio(&String::from_utf8_lossy(&out.stdout), 0.8, s, 0.533);
     assert!((r - 1.0).abs() < 0.02, "exitance / (τ E) = {r}");
-    assert!(!String::from_utf8_lossy(&out.stderr).contains("could not be sampled"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("warning"), "mkillum warned: {err}");
 }

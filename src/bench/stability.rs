@@ -241,7 +241,9 @@ pub fn sweep(
             };
             let dir = ctx.work.join(format!("sweep_{}{}_{k}", basis_key(b), if interp { "_xi" } else { "" }));
             let built = scene.build(ctx.engine, &dir, &bo)?;
-            if built.mkillum_log.iter().any(|(_, l)| l.contains("could not be sampled explicitly")) {
+            // Any mkillum warning here means light it could not attribute to a source (the sample
+            // file has one block, so no block warning applies).
+            if built.mkillum_log.iter().any(|(_, l)| l.contains("warning")) {
                 rays_only += 1;
             }
             let e = methods::illuminance(ctx.engine, &built, &grid, &ab0, 0)?;
