@@ -5,6 +5,8 @@
 //! With a BSDF, we read the input ourselves: BSDF polygons and rings are computed here
 //! ([`sampling`], [`output`]); other selected surfaces go one by one to upstream.
 
+pub mod emit_blackroom;
+pub mod emit_cellmean;
 pub mod geometry;
 pub mod interp;
 pub mod options;

@@ -169,6 +169,17 @@ pub struct Settings {
     /// direction (bilinear between patch centres) instead of all into the patch that holds it.
     /// `x=p` (default): patch-constant, as the matrix is.
     pub interpolate: bool,
+    /// cfsrad's `w=`: the form of the BSDF output (docs/mkillum-output.md).
+    pub output_form: OutputForm,
+}
+
+/// `w=p`: one polygon with a patch-constant distribution (the renderer samples it at most 64
+/// times); `w=c`: the same polygon whose distribution returns the mean over the renderer's
+/// sample partition (parallelograms; other shapes get `w=p`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputForm {
+    Plain,
+    CellMean,
 }
 
 impl Default for Settings {
@@ -189,6 +200,7 @@ impl Default for Settings {
             up: Up { axis: 2, sign: 1.0 },
             thickness: 0.0,
             interpolate: false,
+            output_form: OutputForm::Plain,
         }
     }
 }
@@ -293,6 +305,13 @@ fn apply_token(tok: &str, st: &mut Settings, out: &mut LineOutcome) -> Result<()
                         "i" => true,
                         "p" => false,
                         _ => return Err("expected x=i (interpolate the sun between patches) or x=p (patch-constant)".into()),
+                    }
+                }
+                "w" => {
+                    st.output_form = match v {
+                        "c" => OutputForm::CellMean,
+                        "p" => OutputForm::Plain,
+                        _ => return Err("expected w=c (cell-mean output) or w=p (plain polygon)".into()),
                     }
                 }
                 _ => return Err("unknown variable".into()),

@@ -2,7 +2,7 @@
 //! direction to a patch of the BSDF's output basis, the data files and the illum text.
 
 use super::geometry::Frame;
-use super::options::{Colour, Settings};
+use super::options::{Colour, OutputForm, Settings};
 use super::scene::{Prim, fmt_e, write_prim};
 use crate::basis::Basis;
 use sha2::{Digest, Sha256};
@@ -26,15 +26,20 @@ impl Namer {
 
     /// Names for one distribution: one file, or three for `c=d`.
     pub fn next(&mut self, st: &Settings, dir: &Path, colour: bool) -> Vec<String> {
+        self.next_ext(st, dir, colour, "dat")
+    }
+
+    /// As `next`, with another extension (the cell-mean output's function file).
+    pub fn next_ext(&mut self, st: &Settings, dir: &Path, colour: bool, ext: &str) -> Vec<String> {
         let names = |k: usize| -> Vec<String> {
             let num = if k == 0 { String::new() } else { k.to_string() };
             if colour {
                 ["R", "G", "B"]
                     .iter()
-                    .map(|c| format!("{}{c}{num}.dat", st.data_base))
+                    .map(|c| format!("{}{c}{num}.{ext}", st.data_base))
                     .collect()
             } else {
-                vec![format!("{}{num}.dat", st.data_base)]
+                vec![format!("{}{num}.{ext}", st.data_base)]
             }
         };
         loop {
@@ -188,6 +193,10 @@ pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
     let avg = average(e.radiance, e.rows);
     if !(bright(avg) > st.min_bright) {
         return None;
+    }
+    if st.output_form == OutputForm::CellMean && super::emit_cellmean::parallelogram(&e.prim.rargs).is_some() {
+        let cal = namer.next_ext(st, dir, false, "cal").remove(0);
+        return super::emit_cellmean::emit(e, &cal);
     }
     let m = &st.material;
     let mut text = String::new();

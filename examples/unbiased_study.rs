@@ -1,0 +1,127 @@
+//! Study of mkillum's output forms (docs/mkillum-output.md).
+//!
+//! `cargo run --release --example unbiased_study -- direct` : black-room sensors against the
+//! exact view-factor answer, per basis, uniform sky and sun, for w=p and w=c, at rtrace's
+//! default source sampling.
+
+use cfsrad::engine::Engine;
+use cfsrad::iea21::synth::{self, Kind, SynthParams};
+use cfsrad::iea21::{self, ConvertOptions, OutputBasis, ReadOptions};
+use cfsrad::mkillum::emit_blackroom::{self as br, Incoming};
+use cfsrad::mkillum::options::OutputForm;
+use std::fmt::Write as _;
+
+fn synth_matrix(kind: Kind, basis: OutputBasis) -> anyhow::Result<cfsrad::bsdf::Matrix> {
+    let params = SynthParams::default();
+    let mut files = Vec::new();
+    for inc in synth::incidences_for(0) {
+        let data = synth::samples(kind, &params, inc.theta1, inc.phi1)?;
+        let mut t = format!("#theta_1: {}\n#phi_1: {}\n#Isym = 0\n", inc.theta1, inc.phi1);
+        for (p2, t2, v) in data {
+            let _ = writeln!(t, "{p2}\t{t2}\t{v:e}");
+        }
+        files.push(iea21::reader::parse(t.as_bytes(), "synthetic", &ReadOptions { clamp_negative: false })?);
+    }
+    let (f, _) = iea21::convert_measured(&files, &ConvertOptions { basis, ..Default::default() })?;
+    Ok(f.components[0].matrix.clone())
+}
+
+fn direct(args: &[String]) -> anyhow::Result<()> {
+    let engine = Engine::ensure()?;
+    let kind = match args.first().map(String::as_str) {
+        Some("clear") => Kind::Clear,
+        Some("lambert") => Kind::Lambert,
+        _ => Kind::Lumitop,
+    };
+    let extra: Vec<&str> = args.iter().skip(1).map(String::as_str).collect();
+    let sensors = br::sensors();
+    // A winter-noon sun 25° high, 20° east of the normal.
+    let (alt, az) = (25f64.to_radians(), 20f64.to_radians());
+    let sun = [-az.sin() * alt.cos(), -az.cos() * alt.cos(), alt.sin()];
+    for basis in [OutputBasis::KlemsFull, OutputBasis::Tregenza, OutputBasis::Epfl] {
+        let m = synth_matrix(kind, basis)?;
+        for (iname, inc) in [("uniform", Incoming::UniformSky), ("sun", Incoming::Sun { toward: sun })] {
+            let l = if args.first().map(String::as_str) == Some("flat") { vec![1.0; m.nout()] } else { br::radiance(&m, inc) };
+            let ex: Vec<f64> = sensors.iter().map(|s| br::exact(&m.rows, &l, s, 400)).collect();
+            for (fname, form) in [("w=p", OutputForm::Plain), ("w=c", OutputForm::CellMean)] {
+                let d = tempfile::tempdir()?;
+                let (nu, nv) = std::env::var("TILES").ok().and_then(|t| t.split_once('x').map(|(a, b)| (a.parse().unwrap(), b.parse().unwrap()))).unwrap_or((1, 1));
+                br::write_tiled(d.path(), &m.rows, &l, form, nu, nv)?;
+                let t0 = std::time::Instant::now();
+                let got = br::render(engine, d.path(), &sensors, &extra)?;
+                let dt = t0.elapsed().as_secs_f64();
+                let mut worst: f64 = 0.0;
+                let mut line = String::new();
+                for ((s, g), e) in sensors.iter().zip(&got).zip(&ex) {
+                    let r = if *e > 1e-9 { g / e - 1.0 } else { 0.0 };
+                    if *e > 1e-3 * ex.iter().cloned().fold(0.0, f64::max) {
+                        worst = worst.max(r.abs());
+                    }
+                    let _ = write!(line, " {}{:+.1}", &s.group[..1], 100.0 * r);
+                }
+                println!("{:?} {iname:8} {fname}: worst {:5.1} %  ({dt:.2} s)\n   {line}", basis, 100.0 * worst);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The demo office (upper window a CFS, lower window glass, a clear sky with sun): mkillum
+/// once per output form, then rtrace -ab 7 on 55 work-plane sensors and an rpict picture,
+/// timed in the same run.
+fn office(args: &[String]) -> anyhow::Result<()> {
+    use cfsrad::bsdf::{self, BsdfFile, Component, Direction, Material, Wavelength};
+    use cfsrad::radiance::RenderOptions;
+    use cfsrad::scene::{BuildOptions, Grid, MkillumSettings, Pane, Scene};
+    let engine = Engine::ensure()?;
+    let basis = match args.first().map(String::as_str) {
+        Some("klems") => OutputBasis::KlemsFull,
+        Some("tregenza") => OutputBasis::Tregenza,
+        _ => OutputBasis::Epfl,
+    };
+    let ad: u32 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(1024);
+    let px: u32 = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(128);
+    let forms: Vec<String> = if args.len() > 3 { args[3..].to_vec() } else { vec!["w=p".into(), "w=c".into()] };
+    let work = tempfile::tempdir()?;
+    let xml = work.path().join("lumitop.xml");
+    let m = synth_matrix(Kind::Lumitop, basis)?;
+    let file = BsdfFile {
+        material: Material { name: "Lumitop-like (synthetic)".into(), manufacturer: "cfsrad study".into(), device_type: "Other".into(), thickness: Some(0.005), width: Some(1.0), height: Some(1.0) },
+        components: vec![Component { direction: Direction::TransmissionFront, wavelength: Wavelength::Visible, matrix: m }],
+    };
+    bsdf::write_file(&xml, &file, &bsdf::WriteOptions::default())?;
+    let room = cfsrad::demo::room();
+    let grid = Grid::work_plane(&room, 0.8, 0.5, 0.25);
+    let opts = RenderOptions { ab: Some(7), ad: Some(ad), uncorrelated: Some(false), ..Default::default() };
+    eprintln!("office, {basis:?}, Lumitop-like, -ab 7 -ad {ad}, {} sensors, picture {px}x{px}", grid.nx * grid.ny);
+    let mut base = None;
+    for form in &forms {
+        let settings = MkillumSettings { samples: 2000, extra: vec![form.clone()], ..Default::default() };
+        let scene = Scene::new()
+            .room(room.clone())
+            .window(cfsrad::demo::lower_window())
+            .window(cfsrad::demo::upper_window(Pane::Cfs { xml: xml.clone(), settings }))
+            .sky(cfsrad::demo::sky(12, 21));
+        let dir = work.path().join(form.replace('=', "_"));
+        let built = scene.build(engine, &dir, &BuildOptions { mkillum_options: RenderOptions { ab: Some(1), uncorrelated: Some(false), ..Default::default() }, ..Default::default() })?;
+        let t0 = std::time::Instant::now();
+        let v = built.illuminance(engine, &grid, &opts)?;
+        let ts = t0.elapsed().as_secs_f64();
+        let t1 = std::time::Instant::now();
+        let pic = built.render(engine, &cfsrad::demo::view(), px, px, &opts, &dir.join("view.hdr"))?;
+        let tp = t1.elapsed().as_secs_f64();
+        let _ = pic;
+        let (b_s, b_p) = *base.get_or_insert((ts, tp));
+        eprintln!("{form:6} sensors {ts:7.1} s ({:.2}x)  picture {tp:7.1} s ({:.2}x)  total {:.2}x   mean {:.1} lx", ts / b_s, tp / b_p, (ts + tp) / (b_s + b_p), v.mean());
+    }
+    Ok(())
+}
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("direct") => direct(&args[1..]),
+        Some("office") => office(&args[1..]),
+        _ => anyhow::bail!("usage: unbiased_study direct [lumitop|clear|lambert] [rtrace options] | office"),
+    }
+}

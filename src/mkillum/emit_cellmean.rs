@@ -1,0 +1,217 @@
+//! The cell-mean output: a light source whose distribution, when the renderer samples it at
+//! the centre of one of its source partitions, returns the mean of the patch-constant
+//! radiance over that whole partition (weighted by the window's geometric factor), instead of
+//! the value in the one direction to the centre. See docs/mkillum-output.md.
+//!
+//! Why: the renderer samples a flat source at the centres of at most 64 partitions, and stops
+//! splitting once a partition is smaller than `-ds` times its distance. A distribution that
+//! changes patch by patch (5–15°) is then integrated by a coarse midpoint rule, which is
+//! biased by 8–60 % at the default settings; a partition's mean makes the same rule exact up
+//! to the smooth variation of the receiver's cosine inside the partition.
+//!
+//! How the partition is known: partitions of a parallelogram source are binary subdivisions
+//! of its two edges, and with `-dj 0` the sample is the partition's centre. The centre's
+//! position along an edge, s in (0, 1), is an odd multiple of 2^-(m+1) for a partition of
+//! width 2^-m, so the width follows from s alone. A point that is not such a centre (a view
+//! ray, a jittered sample) gets the plain value in its direction.
+
+use super::geometry::{Frame, V3, cross, dot, sub};
+use super::output::{Emitted, Emitter, average, bright, cal_text};
+use super::options::Colour;
+use super::scene::{fmt_e, write_prim};
+use crate::basis::Basis;
+use std::fmt::Write as _;
+
+/// Finest grid of partition centres the decoder recognises along an edge (2^10: the renderer's
+/// 64 partitions need 2^7; a finer grid costs nothing and tolerates a larger limit).
+const GRID: u32 = 1024;
+/// Largest number of sub-samples per edge of a partition.
+pub const MAX_SUB: u32 = 8;
+
+/// A parallelogram's corner and edges (v0, v1 − v0, v3 − v0), as the renderer sets up a
+/// four-vertex source; None for anything else.
+pub fn parallelogram(rargs: &[f64]) -> Option<(V3, V3, V3)> {
+    if rargs.len() != 12 {
+        return None;
+    }
+    let v: Vec<V3> = rargs.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let (u, w) = (sub(v[1], v[0]), sub(v[3], v[0]));
+    let far = sub(v[2], v[0]);
+    let miss = sub(far, [u[0] + w[0], u[1] + w[1], u[2] + w[2]]);
+    let size = dot(u, u).max(dot(w, w)).sqrt();
+    let area = {
+        let c = cross(u, w);
+        dot(c, c).sqrt()
+    };
+    if !(area > 0.0) || dot(miss, miss).sqrt() > 1e-9 * size.max(1.0) {
+        return None;
+    }
+    Some((v[0], u, w))
+}
+
+/// The angular step the sub-samples aim at (radians): half the narrowest band of the basis.
+pub fn target_step(b: &Basis) -> f64 {
+    let narrowest = b
+        .bands()
+        .iter()
+        .map(|x| if x.nphis == 1 { 2.0 * (x.tmax - x.tmin) } else { x.tmax - x.tmin })
+        .fold(f64::INFINITY, f64::min);
+    (std::env::var("CM_FRAC").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.5) * narrowest).to_radians()
+}
+
+/// A lookup of `v[i]` for an integer i as a balanced tree of `if`s (log2 n tests).
+fn tree(v: &[f64], lo: usize, hi: usize, out: &mut String) {
+    if lo == hi {
+        out.push_str(&fmt_e(v[lo]));
+        return;
+    }
+    let mid = (lo + hi) / 2;
+    let _ = write!(out, "if(i-{}.5,", mid);
+    tree(v, mid + 1, hi, out);
+    out.push(',');
+    tree(v, lo, mid, out);
+    out.push(')');
+}
+
+fn vec3(s: &mut String, name: &str, v: V3) {
+    let _ = writeln!(s, "{name}x = {:.12e}; {name}y = {:.12e}; {name}z = {:.12e};", v[0], v[1], v[2]);
+}
+
+/// The function file: basis lookup, the data as lookup trees (one per channel), the
+/// polygon's constants and the partition mean.
+pub fn cal_file(
+    rows: &Basis,
+    frame: &Frame,
+    channels: &[Vec<f64>],
+    corner: V3,
+    u: V3,
+    v: V3,
+    step: f64,
+) -> String {
+    let mut s = String::new();
+    s.push_str("{ cfsrad mkillum cell-mean output (docs/mkillum-output.md). Generated; the\n");
+    s.push_str("  relative radiance of each outgoing patch is in cm_v0 .. cm_v2. }\n");
+    // The basis functions; their cf_out (A1..A9) is not used here.
+    s.push_str(&cal_text(rows));
+    for (c, vals) in channels.iter().enumerate() {
+        let _ = write!(s, "cm_v{c}(i) = ");
+        tree(vals, 0, vals.len() - 1, &mut s);
+        s.push_str(";\n");
+    }
+    let sel: Vec<String> = (0..channels.len()).map(|c| format!("cm_v{c}(p)")).collect();
+    let _ = writeln!(s, "cm_val(c, p) = select(c + 1, {});", sel.join(", "));
+    // Dual axes: s_u = (q - corner)·du, s_v = (q - corner)·dv.
+    let (uu, uv, vv) = (dot(u, u), dot(u, v), dot(v, v));
+    let det = uu * vv - uv * uv;
+    let du = [(vv * u[0] - uv * v[0]) / det, (vv * u[1] - uv * v[1]) / det, (vv * u[2] - uv * v[2]) / det];
+    let dv = [(uu * v[0] - uv * u[0]) / det, (uu * v[1] - uv * u[1]) / det, (uu * v[2] - uv * u[2]) / det];
+    vec3(&mut s, "cm_o", corner);
+    vec3(&mut s, "cm_u", u);
+    vec3(&mut s, "cm_w", v);
+    vec3(&mut s, "cm_du", du);
+    vec3(&mut s, "cm_dv", dv);
+    vec3(&mut s, "cm_fx", frame.x);
+    vec3(&mut s, "cm_fy", frame.y);
+    vec3(&mut s, "cm_n", frame.z);
+    let _ = writeln!(s, "cm_lu = {:.12e}; cm_lw = {:.12e};", uu.sqrt(), vv.sqrt());
+    let _ = writeln!(s, "cm_step = {step:.9e}; cm_kmax = {MAX_SUB}; cm_grid = {GRID};");
+    s.push_str(
+        "cm_abs(x) = if(x, x, -x);
+cm_min(a, b) = if(a - b, b, a);
+cm_max(a, b) = if(a - b, a, b);
+{ where the ray hit, in edge fractions, and where it started }
+cm_su = (Px - cm_ox)*cm_dux + (Py - cm_oy)*cm_duy + (Pz - cm_oz)*cm_duz;
+cm_sv = (Px - cm_ox)*cm_dvx + (Py - cm_oy)*cm_dvy + (Pz - cm_oz)*cm_dvz;
+cm_Ox = Px - Dx*Ts; cm_Oy = Py - Dy*Ts; cm_Oz = Pz - Dz*Ts;
+{ a partition centre sits on the grid; its lowest set bit is its width }
+cm_nu = floor(cm_su*cm_grid + .5);
+cm_nv = floor(cm_sv*cm_grid + .5);
+cm_ongrid = if(.001 - cm_abs(cm_su*cm_grid - cm_nu), if(.001 - cm_abs(cm_sv*cm_grid - cm_nv), 1, -1), -1);
+cm_fmod(a, n) = a - floor(a/n)*n;
+cm_lowbit(n, b) = if(b - cm_grid + .5, cm_grid, if(cm_fmod(n, 2) - .5, b, cm_lowbit(n/2, 2*b)));
+cm_hu = cm_lowbit(cm_nu, 1)/cm_grid;
+cm_hv = cm_lowbit(cm_nv, 1)/cm_grid;
+{ sub-samples per edge: the partition's angular size over the step }
+cm_k(len) = cm_max(1, cm_min(cm_kmax, ceil(len/(cm_step*Ts) - .001)));
+{ a ray of weight 1 at -ds 0.2 (or finer) stops splitting once each half-edge is within a
+  tenth of the distance, unless it reached the 64-partition limit (6 splits); a larger
+  partition means a lighter ray (the ambient calculation's), where the plain value will do }
+cm_log2(x) = log(x)/log(2);
+cm_splits = cm_log2(.5/cm_hu) + cm_log2(.5/cm_hv);
+cm_heavy = if(cm_splits - 5.5, 1, if(Ts*.10001 - cm_max(cm_hu*cm_lu, cm_hv*cm_lw), 1, -1));
+cm_fine = if(cm_ongrid, if(Ts - 1e-9, cm_heavy, -1), -1);
+cm_ku = if(cm_fine, cm_k(2*cm_hu*cm_lu), 1);
+cm_kv = if(cm_fine, cm_k(2*cm_hv*cm_lw), 1);
+cm_pu(i) = cm_su - cm_hu + (i + .5)*2*cm_hu/cm_ku;
+cm_pv(j) = cm_sv - cm_hv + (j + .5)*2*cm_hv/cm_kv;
+{ one sub-sample: the emitted direction e (window point to ray origin), G = cos/r^2 }
+cm_t(c, i, j) = cm_t2(c, cm_Ox - cm_ox - cm_pu(i)*cm_ux - cm_pv(j)*cm_wx,
+\tcm_Oy - cm_oy - cm_pu(i)*cm_uy - cm_pv(j)*cm_wy,
+\tcm_Oz - cm_oz - cm_pu(i)*cm_uz - cm_pv(j)*cm_wz);
+cm_t2(c, ex, ey, ez) = cm_t3(c, ex, ey, ez, ex*cm_nx + ey*cm_ny + ez*cm_nz, ex*ex + ey*ey + ez*ez);
+cm_t3(c, ex, ey, ez, en, e2) = if(en, en/(e2*sqrt(e2)) *
+\tcm_val(c, cf_patch(ex*cm_fxx + ey*cm_fxy + ez*cm_fxz, ex*cm_fyx + ey*cm_fyy + ez*cm_fyz, en)), 0);
+cm_row(c, j, i) = if(cm_ku - i - .5, cm_t(c, i, j) + cm_row(c, j, i + 1), 0);
+cm_sum(c, j) = if(cm_kv - j - .5, cm_row(c, j, 0) + cm_sum(c, j + 1), 0);
+{ G at the centre: the renderer's own weight for the sample }
+cm_gc = -(Dx*cm_nx + Dy*cm_ny + Dz*cm_nz)/(Ts*Ts);
+cm_plain(c) = cm_val(c, cf_patch(-(Dx*cm_fxx + Dy*cm_fxy + Dz*cm_fxz), -(Dx*cm_fyx + Dy*cm_fyy + Dz*cm_fyz), -(Dx*cm_nx + Dy*cm_ny + Dz*cm_nz)));
+cm_out(c) = if(cm_ku*cm_kv - 1.5, if(cm_gc, cm_sum(c, 0)/(cm_ku*cm_kv*cm_gc), 0), cm_plain(c));
+cm_r = cm_out(0);
+",
+    );
+    if channels.len() == 3 {
+        s.push_str("cm_g = cm_out(1);\ncm_b = cm_out(2);\n");
+    }
+    s
+}
+
+/// The cell-mean emitter for a parallelogram; None when the surface is not one (the caller
+/// then writes the plain output) or is below `b=`.
+pub fn emit(e: &Emitter, cal_name: &str) -> Option<Emitted> {
+    let (corner, u, v) = parallelogram(&e.prim.rargs)?;
+    let st = e.settings;
+    let avg = average(e.radiance, e.rows);
+    let m = &st.material;
+    let rel = |c: usize| -> Vec<f64> {
+        e.radiance
+            .iter()
+            .map(|l| if avg[c] > 0.0 { l[c] / avg[c] } else { 0.0 })
+            .collect()
+    };
+    let (channels, colour) = match st.colour {
+        Colour::Distribution => (vec![rel(0), rel(1), rel(2)], avg),
+        c => {
+            let b = bright(avg);
+            let v: Vec<f64> = e.radiance.iter().map(|l| if b > 0.0 { bright(*l) / b } else { 0.0 }).collect();
+            (vec![v], if c == Colour::None { [b, b, b] } else { avg })
+        }
+    };
+    let step = target_step(e.rows);
+    let cal = cal_file(e.rows, &e.frame, &channels, corner, u, v, step);
+    let mut text = String::new();
+    if channels.len() == 3 {
+        let _ = write!(text, "\nvoid colorfunc {m}.dist\n4 cm_r cm_g cm_b {cal_name}\n0\n0\n");
+    } else {
+        let _ = write!(text, "\nvoid brightfunc {m}.dist\n2 cm_r {cal_name}\n0\n0\n");
+    }
+    let (kind, alt) = if st.light {
+        ("light", "0".to_string())
+    } else if e.prim.modifier == "void" {
+        ("illum", "0".to_string())
+    } else {
+        ("illum", format!("1 {}", e.prim.modifier))
+    };
+    let _ = write!(
+        text,
+        "\n{m}.dist {kind} {m}\n{alt}\n0\n3 {:.6} {:.6} {:.6}\n",
+        colour[0], colour[1], colour[2]
+    );
+    let mut p = e.prim.clone();
+    p.modifier = m.clone();
+    write_prim(&p, &mut text);
+    Some(Emitted {
+        text,
+        files: vec![(cal_name.to_string(), cal)],
+    })
+}
