@@ -69,6 +69,15 @@ fn direct(args: &[String]) -> anyhow::Result<()> {
 /// The demo office (upper window a CFS, lower window glass, a clear sky with sun): mkillum
 /// once per output form, then rtrace -ab 7 on 55 work-plane sensors and an rpict picture,
 /// timed in the same run.
+/// CPU seconds (user + system) used by finished children so far: the machine is shared, so
+/// wall time says little.
+fn child_cpu() -> f64 {
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
 fn office(args: &[String]) -> anyhow::Result<()> {
     use cfsrad::bsdf::{self, BsdfFile, Component, Direction, Material, Wavelength};
     use cfsrad::radiance::RenderOptions;
@@ -92,8 +101,9 @@ fn office(args: &[String]) -> anyhow::Result<()> {
     bsdf::write_file(&xml, &file, &bsdf::WriteOptions::default())?;
     let room = cfsrad::demo::room();
     let grid = Grid::work_plane(&room, 0.8, 0.5, 0.25);
-    let opts = RenderOptions { ab: Some(7), ad: Some(ad), uncorrelated: Some(false), ..Default::default() };
-    eprintln!("office, {basis:?}, Lumitop-like, -ab 7 -ad {ad}, {} sensors, picture {px}x{px}", grid.nx * grid.ny);
+    let ab: u32 = std::env::var("AB").ok().and_then(|v| v.parse().ok()).unwrap_or(7);
+    let opts = RenderOptions { ab: Some(ab), ad: Some(ad), uncorrelated: Some(false), ..Default::default() };
+    eprintln!("office, {basis:?}, Lumitop-like, -ab {ab} -ad {ad}, {} sensors, picture {px}x{px}", grid.nx * grid.ny);
     let mut base = None;
     for form in &forms {
         let settings = MkillumSettings { samples: 2000, extra: vec![form.clone()], ..Default::default() };
@@ -104,15 +114,16 @@ fn office(args: &[String]) -> anyhow::Result<()> {
             .sky(cfsrad::demo::sky(12, 21));
         let dir = work.path().join(form.replace('=', "_"));
         let built = scene.build(engine, &dir, &BuildOptions { mkillum_options: RenderOptions { ab: Some(1), uncorrelated: Some(false), ..Default::default() }, ..Default::default() })?;
-        let t0 = std::time::Instant::now();
+        let t0 = child_cpu();
         let v = built.illuminance(engine, &grid, &opts)?;
-        let ts = t0.elapsed().as_secs_f64();
-        let t1 = std::time::Instant::now();
-        let pic = built.render(engine, &cfsrad::demo::view(), px, px, &opts, &dir.join("view.hdr"))?;
-        let tp = t1.elapsed().as_secs_f64();
-        let _ = pic;
+        let ts = child_cpu() - t0;
+        let t1 = child_cpu();
+        if px > 0 {
+            built.render(engine, &cfsrad::demo::view(), px, px, &opts, &dir.join("view.hdr"))?;
+        }
+        let tp = (child_cpu() - t1).max(1e-3);
         let (b_s, b_p) = *base.get_or_insert((ts, tp));
-        eprintln!("{form:6} sensors {ts:7.1} s ({:.2}x)  picture {tp:7.1} s ({:.2}x)  total {:.2}x   mean {:.1} lx", ts / b_s, tp / b_p, (ts + tp) / (b_s + b_p), v.mean());
+        eprintln!("{form:6} sensors {ts:7.1} s cpu ({:.2}x)  picture {tp:7.1} s ({:.2}x)  total {:.2}x   mean {:.1} lx", ts / b_s, tp / b_p, (ts + tp) / (b_s + b_p), v.mean());
     }
     Ok(())
 }

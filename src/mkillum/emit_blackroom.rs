@@ -151,6 +151,16 @@ pub fn write_tiled(dir: &Path, rows: &Basis, l: &[f64], form: OutputForm, nu: us
 /// Irradiance from rtrace (`-h -I+ -ab 0 -u-` plus `opts`) at the sensors, in `dir` whose
 /// `win.rad` is the scene.
 pub fn render(engine: &Engine, dir: &Path, sensors: &[Sensor], opts: &[&str]) -> anyhow::Result<Vec<f64>> {
+    let rays: Vec<(V3, V3)> = sensors.iter().map(|s| (s.p, s.n)).collect();
+    trace(engine, dir, &rays, true, opts)
+}
+
+/// Radiance (brightness) along one ray from `origin` in direction `dir` (rtrace without -I).
+pub fn radiance_along(engine: &Engine, dir: &Path, origin: V3, d: V3) -> anyhow::Result<f64> {
+    Ok(trace(engine, dir, &[(origin, d)], false, &[])?[0])
+}
+
+fn trace(engine: &Engine, dir: &Path, rays: &[(V3, V3)], irradiance: bool, opts: &[&str]) -> anyhow::Result<Vec<f64>> {
     use anyhow::Context;
     let mut raypath = vec![dir.to_path_buf()];
     raypath.extend(engine.lib_dirs().iter().cloned());
@@ -163,12 +173,12 @@ pub fn render(engine: &Engine, dir: &Path, sensors: &[Sensor], opts: &[&str]) ->
         .context("oconv")?;
     anyhow::ensure!(o.status.success(), "oconv: {}", String::from_utf8_lossy(&o.stderr));
     std::fs::write(dir.join("win.oct"), &o.stdout)?;
-    let input: String = sensors
+    let input: String = rays
         .iter()
-        .map(|s| format!("{} {} {} {} {} {}\n", s.p[0], s.p[1], s.p[2], s.n[0], s.n[1], s.n[2]))
+        .map(|(p, n)| format!("{} {} {} {} {} {}\n", p[0], p[1], p[2], n[0], n[1], n[2]))
         .collect();
     let mut child = Command::new(engine.program("rtrace"))
-        .args(["-h", "-I+", "-ab", "0", "-u-", "-ov"])
+        .args(["-h", if irradiance { "-I+" } else { "-I-" }, "-ab", "0", "-u-", "-ov"])
         .args(opts)
         .arg("win.oct")
         .current_dir(dir)
@@ -188,6 +198,6 @@ pub fn render(engine: &Engine, dir: &Path, sensors: &[Sensor], opts: &[&str]) ->
         .split_whitespace()
         .map(|w| w.parse::<f64>())
         .collect::<Result<_, _>>()?;
-    anyhow::ensure!(v.len() == 3 * sensors.len(), "rtrace printed {} values for {} sensors", v.len(), sensors.len());
+    anyhow::ensure!(v.len() == 3 * rays.len(), "rtrace printed {} values for {} rays", v.len(), rays.len());
     Ok(v.chunks(3).map(|c| 0.265 * c[0] + 0.670 * c[1] + 0.065 * c[2]).collect())
 }

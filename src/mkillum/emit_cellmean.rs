@@ -16,7 +16,8 @@
 //! ray, a jittered sample) gets the plain value in its direction.
 
 use super::geometry::{Frame, V3, cross, dot, sub};
-use super::output::{Emitted, Emitter, average, bright, cal_text};
+use super::output::{Emitted, Emitter, Namer, average, bright, cal_text, data_text};
+use std::path::Path;
 use super::options::Colour;
 use super::scene::{fmt_e, write_prim};
 use crate::basis::Basis;
@@ -49,14 +50,15 @@ pub fn parallelogram(rargs: &[f64]) -> Option<(V3, V3, V3)> {
     Some((v[0], u, w))
 }
 
-/// The angular step the sub-samples aim at (radians): half the narrowest band of the basis.
+/// The angular step the sub-samples aim at (radians): a quarter of the narrowest band of the
+/// basis (half the step left the Klems sun 6 % off at a sensor facing the window).
 pub fn target_step(b: &Basis) -> f64 {
     let narrowest = b
         .bands()
         .iter()
         .map(|x| if x.nphis == 1 { 2.0 * (x.tmax - x.tmin) } else { x.tmax - x.tmin })
         .fold(f64::INFINITY, f64::min);
-    (std::env::var("CM_FRAC").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.5) * narrowest).to_radians()
+    (0.25 * narrowest).to_radians()
 }
 
 /// A lookup of `v[i]` for an integer i as a balanced tree of `if`s (log2 n tests).
@@ -133,15 +135,12 @@ cm_hu = cm_lowbit(cm_nu, 1)/cm_grid;
 cm_hv = cm_lowbit(cm_nv, 1)/cm_grid;
 { sub-samples per edge: the partition's angular size over the step }
 cm_k(len) = cm_max(1, cm_min(cm_kmax, ceil(len/(cm_step*Ts) - .001)));
-{ a ray of weight 1 at -ds 0.2 (or finer) stops splitting once each half-edge is within a
-  tenth of the distance, unless it reached the 64-partition limit (6 splits); a larger
-  partition means a lighter ray (the ambient calculation's), where the plain value will do }
-cm_log2(x) = log(x)/log(2);
-cm_splits = cm_log2(.5/cm_hu) + cm_log2(.5/cm_hv);
-cm_heavy = if(cm_splits - 5.5, 1, if(Ts*.10001 - cm_max(cm_hu*cm_lu, cm_hv*cm_lw), 1, -1));
-cm_fine = if(cm_ongrid, if(Ts - 1e-9, cm_heavy, -1), -1);
-cm_ku = if(cm_fine, cm_k(2*cm_hu*cm_lu), 1);
-cm_kv = if(cm_fine, cm_k(2*cm_hv*cm_lw), 1);
+{ only where the path starts (rtrace -I: the fake ray to a sensor is 1e-4 long); elsewhere
+  (the ambient calculation's many sample points, a picture's) the plain value, at the plain
+  output's cost }
+cm_fine = if(.001 - (T - Ts), if(Ts - 1e-9, cm_ongrid, -1), -1);
+cm_ku = cm_k(2*cm_hu*cm_lu);
+cm_kv = cm_k(2*cm_hv*cm_lw);
 cm_pu(i) = cm_su - cm_hu + (i + .5)*2*cm_hu/cm_ku;
 cm_pv(j) = cm_sv - cm_hv + (j + .5)*2*cm_hv/cm_kv;
 { one sub-sample: the emitted direction e (window point to ray origin), G = cos/r^2 }
@@ -155,20 +154,20 @@ cm_row(c, j, i) = if(cm_ku - i - .5, cm_t(c, i, j) + cm_row(c, j, i + 1), 0);
 cm_sum(c, j) = if(cm_kv - j - .5, cm_row(c, j, 0) + cm_sum(c, j + 1), 0);
 { G at the centre: the renderer's own weight for the sample }
 cm_gc = -(Dx*cm_nx + Dy*cm_ny + Dz*cm_nz)/(Ts*Ts);
-cm_plain(c) = cm_val(c, cf_patch(-(Dx*cm_fxx + Dy*cm_fxy + Dz*cm_fxz), -(Dx*cm_fyx + Dy*cm_fyy + Dz*cm_fyz), -(Dx*cm_nx + Dy*cm_ny + Dz*cm_nz)));
-cm_out(c) = if(cm_ku*cm_kv - 1.5, if(cm_gc, cm_sum(c, 0)/(cm_ku*cm_kv*cm_gc), 0), cm_plain(c));
-cm_r = cm_out(0);
+cm_mean(c, v) = if(cm_ku*cm_kv - 1.5, if(cm_gc, cm_sum(c, 0)/(cm_ku*cm_kv*cm_gc), 0), v);
+{ the distribution: f(v) of the data file's value v at the patch of -D }
+cm_idx = cf_patch(-(Dx*cm_fxx + Dy*cm_fxy + Dz*cm_fxz), -(Dx*cm_fyx + Dy*cm_fyy + Dz*cm_fyz), -(Dx*cm_nx + Dy*cm_ny + Dz*cm_nz));
+cm_f0(v) = if(cm_fine, cm_mean(0, v), v);
+cm_f1(v) = if(cm_fine, cm_mean(1, v), v);
+cm_f2(v) = if(cm_fine, cm_mean(2, v), v);
 ",
     );
-    if channels.len() == 3 {
-        s.push_str("cm_g = cm_out(1);\ncm_b = cm_out(2);\n");
-    }
     s
 }
 
 /// The cell-mean emitter for a parallelogram; None when the surface is not one (the caller
 /// then writes the plain output) or is below `b=`.
-pub fn emit(e: &Emitter, cal_name: &str) -> Option<Emitted> {
+pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
     let (corner, u, v) = parallelogram(&e.prim.rargs)?;
     let st = e.settings;
     let avg = average(e.radiance, e.rows);
@@ -188,12 +187,21 @@ pub fn emit(e: &Emitter, cal_name: &str) -> Option<Emitted> {
         }
     };
     let step = target_step(e.rows);
-    let cal = cal_file(e.rows, &e.frame, &channels, corner, u, v, step);
+    let cal_name = namer.next_ext(st, dir, false, "cal").remove(0);
+    let data = namer.next(st, dir, channels.len() == 3);
+    let mut files = vec![(cal_name.clone(), cal_file(e.rows, &e.frame, &channels, corner, u, v, step))];
+    for (name, vals) in data.iter().zip(&channels) {
+        files.push((name.clone(), data_text(vals)));
+    }
     let mut text = String::new();
     if channels.len() == 3 {
-        let _ = write!(text, "\nvoid colorfunc {m}.dist\n4 cm_r cm_g cm_b {cal_name}\n0\n0\n");
+        let _ = write!(
+            text,
+            "\nvoid colordata {m}.dist\n8 cm_f0 cm_f1 cm_f2 {} {} {} {cal_name} cm_idx\n0\n0\n",
+            data[0], data[1], data[2]
+        );
     } else {
-        let _ = write!(text, "\nvoid brightfunc {m}.dist\n2 cm_r {cal_name}\n0\n0\n");
+        let _ = write!(text, "\nvoid brightdata {m}.dist\n4 cm_f0 {} {cal_name} cm_idx\n0\n0\n", data[0]);
     }
     let (kind, alt) = if st.light {
         ("light", "0".to_string())
@@ -210,8 +218,5 @@ pub fn emit(e: &Emitter, cal_name: &str) -> Option<Emitted> {
     let mut p = e.prim.clone();
     p.modifier = m.clone();
     write_prim(&p, &mut text);
-    Some(Emitted {
-        text,
-        files: vec![(cal_name.to_string(), cal)],
-    })
+    Some(Emitted { text, files })
 }

@@ -195,8 +195,7 @@ pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
         return None;
     }
     if st.output_form == OutputForm::CellMean && super::emit_cellmean::parallelogram(&e.prim.rargs).is_some() {
-        let cal = namer.next_ext(st, dir, false, "cal").remove(0);
-        return super::emit_cellmean::emit(e, &cal);
+        return super::emit_cellmean::emit(e, namer, dir);
     }
     let m = &st.material;
     let mut text = String::new();
