@@ -1,8 +1,15 @@
 //! Study of mkillum's output forms (docs/mkillum-output.md).
 //!
-//! `cargo run --release --example unbiased_study -- direct` : black-room sensors against the
-//! exact view-factor answer, per basis, uniform sky and sun, for w=p and w=c, at rtrace's
-//! default source sampling.
+//! `cargo run --release --example unbiased_study -- direct [lumitop|clear|lambert|flat]
+//! [rtrace options]`: black-room sensors (src/mkillum/emit_blackroom.rs) against the exact
+//! view-factor answer (`cfsrad::reference`), per basis, uniform sky and sun, for w=p and w=c,
+//! at rtrace's default source sampling (plus the options given). `TILES=NUxNV` cuts the window
+//! into that many sources.
+//!
+//! `cargo run --release --example unbiased_study -- office [epfl|klems|tregenza] [AD] [PX]
+//! [forms..]`: the demo office with the CFS upper window, mkillum once per form, then rtrace
+//! `-ab 7 -ad AD` (`AB=n` to change) on 55 work-plane sensors and a PX × PX rpict picture,
+//! CPU seconds of each, as ratios to the first form (default w=p w=c).
 
 use cfsrad::engine::Engine;
 use cfsrad::iea21::synth::{self, Kind, SynthParams};
@@ -42,7 +49,9 @@ fn direct(args: &[String]) -> anyhow::Result<()> {
         let m = synth_matrix(kind, basis)?;
         for (iname, inc) in [("uniform", Incoming::UniformSky), ("sun", Incoming::Sun { toward: sun })] {
             let l = if args.first().map(String::as_str) == Some("flat") { vec![1.0; m.nout()] } else { br::radiance(&m, inc) };
-            let ex: Vec<f64> = sensors.iter().map(|s| br::exact(&m.rows, &l, s, 400)).collect();
+            let win = cfsrad::reference::Window::new(&br::window_vertices(), [0.0, 0.0, 1.0])?;
+            let em = cfsrad::reference::Emitter::new(win, cfsrad::reference::Distribution::Patches { basis: m.rows.clone(), radiance: l.clone() });
+            let ex: Vec<f64> = sensors.iter().map(|s| em.irradiance(s.p, s.n)).collect();
             for (fname, form) in [("w=p", OutputForm::Plain), ("w=c", OutputForm::CellMean)] {
                 let d = tempfile::tempdir()?;
                 let (nu, nv) = std::env::var("TILES").ok().and_then(|t| t.split_once('x').map(|(a, b)| (a.parse().unwrap(), b.parse().unwrap()))).unwrap_or((1, 1));

@@ -1,9 +1,10 @@
 //! A black room to judge how an mkillum output renders: a 1 m² window emitting the matrix's
-//! exact radiance L(o) = Σ_i f(o, i) E(i), sensors where the renderer's source sampling is
-//! weakest, and the exact irradiance at each from the view-factor integral over the window.
+//! exact radiance L(o) = Σ_i f(o, i) E(i) in a chosen output form, sensors where the
+//! renderer's source sampling is weakest, and rtrace at them. The exact answer for the same
+//! L(o) is `cfsrad::reference`'s view-factor integral.
 //! Used by tests/mkillum_unbiased.rs and examples/unbiased_study.rs.
 
-use super::geometry::{Frame, V3, add, cross, dot, norm, scale, sub};
+use super::geometry::{Frame, V3, add, norm, scale, sub};
 use super::options::{Colour, OutputForm, Settings};
 use super::output::{Emitter, Namer, emit};
 use super::scene::Prim;
@@ -80,33 +81,6 @@ pub fn radiance(m: &Matrix, inc: Incoming) -> Vec<f64> {
     (0..m.nout())
         .map(|o| (0..m.ninc()).map(|i| m.get(o, i).max(0.0) * e[i]).sum())
         .collect()
-}
-
-/// Exact irradiance at a sensor: ∫ L(o(d)) cos θ_w cos θ_s / r² dA over an n × n grid.
-pub fn exact(rows: &Basis, l: &[f64], s: &Sensor, n: usize) -> f64 {
-    let f = frame();
-    let v = window_vertices();
-    let (u, w) = (sub(v[1], v[0]), sub(v[3], v[0]));
-    let area = norm(cross(u, w));
-    let da = area / (n * n) as f64;
-    let mut e = 0.0;
-    for a in 0..n {
-        for b in 0..n {
-            let q = add(v[0], add(scale(u, (a as f64 + 0.5) / n as f64), scale(w, (b as f64 + 0.5) / n as f64)));
-            let d = sub(s.p, q);
-            let r = norm(d);
-            let dir = scale(d, 1.0 / r);
-            let cw = dot(dir, f.z);
-            let cs = -dot(dir, s.n);
-            if cw <= 0.0 || cs <= 0.0 {
-                continue;
-            }
-            if let Some(o) = rows.patch_of(f.to_local(dir)) {
-                e += l[o] * cw * cs / (r * r) * da;
-            }
-        }
-    }
-    e
 }
 
 /// Writes the window's mkillum output (form `form`) into `dir` as `win.rad` plus its files.

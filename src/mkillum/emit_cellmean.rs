@@ -220,3 +220,61 @@ pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
     write_prim(&p, &mut text);
     Some(Emitted { text, files })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mkillum::options::{OutputForm, Settings, apply_line};
+
+    #[test]
+    fn parallelograms_only() {
+        let win = [0.0, 0.0, 2.0, 1.0, 0.0, 2.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0];
+        let (c, u, v) = parallelogram(&win).unwrap();
+        assert_eq!((c, u, v), ([0.0, 0.0, 2.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]));
+        let mut trapezoid = win;
+        trapezoid[6] = 0.8;
+        assert!(parallelogram(&trapezoid).is_none());
+        assert!(parallelogram(&win[..9]).is_none());
+    }
+
+    #[test]
+    fn lookup_tree_is_exact_at_every_index() {
+        let v: Vec<f64> = (0..13).map(|k| (k * k) as f64 + 0.5).collect();
+        let mut s = String::new();
+        tree(&v, 0, v.len() - 1, &mut s);
+        // Evaluate the nested ifs by hand: "if(i-M.5,HI,LO)".
+        fn eval(s: &str, i: f64) -> f64 {
+            if let Some(rest) = s.strip_prefix("if(i-") {
+                let (m, rest) = rest.split_once(',').unwrap();
+                let m: f64 = m.parse().unwrap();
+                let inner = &rest[..rest.len() - 1];
+                let mut depth = 0;
+                let cut = inner
+                    .char_indices()
+                    .find(|&(_, c)| {
+                        depth += (c == '(') as i32 - (c == ')') as i32;
+                        c == ',' && depth == 0
+                    })
+                    .unwrap()
+                    .0;
+                if i - m > 0.0 { eval(&inner[..cut], i) } else { eval(&inner[cut + 1..], i) }
+            } else {
+                s.parse().unwrap()
+            }
+        }
+        for (k, want) in v.iter().enumerate() {
+            assert_eq!(eval(&s, k as f64), *want, "index {k} in {s}");
+        }
+    }
+
+    #[test]
+    fn w_variable() {
+        let mut st = Settings::default();
+        assert_eq!(st.output_form, OutputForm::Plain);
+        assert_eq!(apply_line(" w=c", &mut st).errors, 0);
+        assert_eq!(st.output_form, OutputForm::CellMean);
+        assert_eq!(apply_line(" w=x", &mut st).errors, 1);
+        assert_eq!(apply_line(" w=p", &mut st).errors, 0);
+        assert_eq!(st.output_form, OutputForm::Plain);
+    }
+}
