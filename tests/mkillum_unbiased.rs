@@ -133,3 +133,23 @@ fn view_rays_see_the_plain_radiance() {
         assert!((got / want - 1.0).abs() < 1e-4, "towards {q:?}: {got} against L(o) = {want}");
     }
 }
+
+/// `c=d` (colordata, three files and three functions) renders the same as `c=n` for a grey
+/// radiance: the colour path takes the same partition means.
+#[test]
+fn colour_distribution_renders_as_grey() {
+    use cfsrad::mkillum::options::Colour;
+    let m = lumitop(OutputBasis::KlemsFull);
+    let l = br::radiance(&m, sun());
+    let sensors = br::sensors();
+    let mut got = Vec::new();
+    for c in [Colour::None, Colour::Distribution] {
+        let d = tempfile::tempdir().unwrap();
+        br::write_with(d.path(), &m.rows, &l, OutputForm::CellMean, 1, 1, c).unwrap();
+        assert!(std::fs::read_to_string(d.path().join("win.rad")).unwrap().contains(if c == Colour::None { "brightdata" } else { "colordata" }));
+        got.push(br::render(engine(), d.path(), &sensors, &[]).unwrap());
+    }
+    for (k, (a, b)) in got[0].iter().zip(&got[1]).enumerate() {
+        assert!((a / b - 1.0).abs() < 1e-5, "sensor {k}: c=n {a}, c=d {b}");
+    }
+}

@@ -91,9 +91,14 @@ pub fn write_output(dir: &Path, rows: &Basis, l: &[f64], form: OutputForm) -> st
 /// As `write_output`, the window cut into `nu` × `nv` polygons (along its first and second
 /// edge), each its own source.
 pub fn write_tiled(dir: &Path, rows: &Basis, l: &[f64], form: OutputForm, nu: usize, nv: usize) -> std::io::Result<()> {
+    write_with(dir, rows, l, form, nu, nv, Colour::None)
+}
+
+/// As `write_tiled`, with the colour mode `c=` (grey radiance in every channel).
+pub fn write_with(dir: &Path, rows: &Basis, l: &[f64], form: OutputForm, nu: usize, nv: usize, colour: Colour) -> std::io::Result<()> {
     let v = window_vertices();
     let (u, w) = (sub(v[1], v[0]), sub(v[3], v[0]));
-    let st = Settings { light: true, colour: Colour::None, output_form: form, ..Settings::default() };
+    let st = Settings { light: true, colour, output_form: form, ..Settings::default() };
     let rad: Vec<[f64; 3]> = l.iter().map(|x| [*x; 3]).collect();
     let mut namer = Namer::default();
     let mut text = String::new();
