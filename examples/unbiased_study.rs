@@ -2,14 +2,14 @@
 //!
 //! `cargo run --release --example unbiased_study -- direct [lumitop|clear|lambert|flat]
 //! [rtrace options]`: black-room sensors (src/mkillum/emit_blackroom.rs) against the exact
-//! view-factor answer (`cfsrad::reference`), per basis, uniform sky and sun, for w=p and w=c,
+//! view-factor answer (`cfsrad::reference`), per basis, uniform sky and sun, for r=p and r=c,
 //! at rtrace's default source sampling (plus the options given). `TILES=NUxNV` cuts the window
 //! into that many sources.
 //!
 //! `cargo run --release --example unbiased_study -- office [epfl|klems|tregenza] [AD] [PX]
 //! [forms..]`: the demo office with the CFS upper window, mkillum once per form, then rtrace
 //! `-ab 7 -ad AD` (`AB=n` to change) on 55 work-plane sensors and a PX × PX rpict picture,
-//! CPU seconds of each, as ratios to the first form (default w=p w=c).
+//! CPU seconds of each, as ratios to the first form (default r=p r=c).
 
 use cfsrad::engine::Engine;
 use cfsrad::iea21::synth::{self, Kind, SynthParams};
@@ -52,7 +52,7 @@ fn direct(args: &[String]) -> anyhow::Result<()> {
             let win = cfsrad::reference::Window::new(&br::window_vertices(), [0.0, 0.0, 1.0])?;
             let em = cfsrad::reference::Emitter::new(win, cfsrad::reference::Distribution::Patches { basis: m.rows.clone(), radiance: l.clone() });
             let ex: Vec<f64> = sensors.iter().map(|s| em.irradiance(s.p, s.n)).collect();
-            for (fname, form) in [("w=p", OutputForm::Plain), ("w=c", OutputForm::CellMean)] {
+            for (fname, form) in [("r=p", OutputForm::Plain), ("r=c", OutputForm::CellMean)] {
                 let d = tempfile::tempdir()?;
                 let (nu, nv) = std::env::var("TILES").ok().and_then(|t| t.split_once('x').map(|(a, b)| (a.parse().unwrap(), b.parse().unwrap()))).unwrap_or((1, 1));
                 br::write_tiled(d.path(), &m.rows, &l, form, nu, nv)?;
@@ -99,7 +99,7 @@ fn office(args: &[String]) -> anyhow::Result<()> {
     };
     let ad: u32 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(1024);
     let px: u32 = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(128);
-    let forms: Vec<String> = if args.len() > 3 { args[3..].to_vec() } else { vec!["w=p".into(), "w=c".into()] };
+    let forms: Vec<String> = if args.len() > 3 { args[3..].to_vec() } else { vec!["r=p".into(), "r=c".into()] };
     let work = tempfile::tempdir()?;
     let xml = work.path().join("lumitop.xml");
     let m = synth_matrix(Kind::Lumitop, basis)?;

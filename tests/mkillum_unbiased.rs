@@ -1,10 +1,10 @@
-//! mkillum's cell-mean output (`w=c`) rendered at rtrace's default source sampling
+//! mkillum's cell-mean output (`r=c`) rendered at rtrace's default source sampling
 //! (`-ds 0.2 -dj 0`, `-ab 0`, `-u-`) in a black room, against the exact view-factor answer of
 //! `cfsrad::reference` for the same patch-constant radiance L(o) = Σ_i f(o, i) E(i).
 //!
 //! The window is 1 m² and its radiance is the matrix's own (uniform sky: E(i) = Ω_proj(i);
 //! a sun: E in its column), so the only error left is the rendering's. Goal (issue 13): every
-//! sensor within 2 % under a uniform sky and 5 % with a sun. Measured with w=c
+//! sensor within 2 % under a uniform sky and 5 % with a sun. Measured with r=c
 //! (examples/unbiased_study.rs, docs/mkillum-output.md): worst 0.4–1.2 % near the window and
 //! facing it; the work plane beyond 1 m, seen at 4–22° elevation, is where a horizontal
 //! receiver's cosine changes across the renderer's partition (which no distribution can
@@ -81,7 +81,7 @@ fn check(basis: OutputBasis) {
         let (_, plain) = errors(&m, inc, OutputForm::Plain);
         let mut report = String::new();
         for ((s, c), p) in sensors.iter().zip(&cell).zip(&plain) {
-            let _ = writeln!(report, "  {:9} {:?}: w=c {:+.2} %, w=p {:+.2} %", s.group, s.p, 100.0 * c, 100.0 * p);
+            let _ = writeln!(report, "  {:9} {:?}: r=c {:+.2} %, r=p {:+.2} %", s.group, s.p, 100.0 * c, 100.0 * p);
         }
         for (s, c) in sensors.iter().zip(&cell) {
             if far_workplane(s) {

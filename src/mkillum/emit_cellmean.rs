@@ -271,10 +271,10 @@ mod tests {
     fn w_variable() {
         let mut st = Settings::default();
         assert_eq!(st.output_form, OutputForm::Plain);
-        assert_eq!(apply_line(" w=c", &mut st).errors, 0);
+        assert_eq!(apply_line(" r=c", &mut st).errors, 0);
         assert_eq!(st.output_form, OutputForm::CellMean);
-        assert_eq!(apply_line(" w=x", &mut st).errors, 1);
-        assert_eq!(apply_line(" w=p", &mut st).errors, 0);
+        assert_eq!(apply_line(" r=x", &mut st).errors, 1);
+        assert_eq!(apply_line(" r=p", &mut st).errors, 0);
         assert_eq!(st.output_form, OutputForm::Plain);
     }
 }

@@ -169,13 +169,13 @@ pub struct Settings {
     /// direction (bilinear between patch centres) instead of all into the patch that holds it.
     /// `x=p` (default): patch-constant, as the matrix is.
     pub interpolate: bool,
-    /// cfsrad's `w=`: the form of the BSDF output (docs/mkillum-output.md).
+    /// cfsrad's `r=`: the form of the BSDF output (docs/mkillum-output.md).
     pub output_form: OutputForm,
 }
 
-/// `w=p`: one polygon with a patch-constant distribution (the renderer samples it at most 64
-/// times); `w=c`: the same polygon whose distribution returns the mean over the renderer's
-/// sample partition (parallelograms; other shapes get `w=p`).
+/// `r=p`: one polygon with a patch-constant distribution (the renderer samples it at most 64
+/// times); `r=c`: the same polygon whose distribution returns the mean over the renderer's
+/// sample partition (parallelograms; other shapes get `r=p`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OutputForm {
     Plain,
@@ -307,11 +307,11 @@ fn apply_token(tok: &str, st: &mut Settings, out: &mut LineOutcome) -> Result<()
                         _ => return Err("expected x=i (interpolate the sun between patches) or x=p (patch-constant)".into()),
                     }
                 }
-                "w" => {
+                "r" => {
                     st.output_form = match v {
                         "c" => OutputForm::CellMean,
                         "p" => OutputForm::Plain,
-                        _ => return Err("expected w=c (cell-mean output) or w=p (plain polygon)".into()),
+                        _ => return Err("expected r=c (cell-mean output) or r=p (plain polygon)".into()),
                     }
                 }
                 _ => return Err("unknown variable".into()),
