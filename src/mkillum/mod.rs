@@ -6,6 +6,8 @@
 //! ([`sampling`], [`output`]); other selected surfaces go one by one to upstream.
 
 pub mod direct;
+pub mod emit_blackroom;
+pub mod emit_cellmean;
 pub mod geometry;
 pub mod interp;
 pub mod options;

@@ -171,6 +171,8 @@ pub struct Settings {
     pub interpolate: bool,
     /// cfsrad's `w=`: which transmission block of the BSDF file drives the output.
     pub block: Block,
+    /// cfsrad's `r=`: the form of the BSDF output (docs/mkillum-output.md).
+    pub output_form: OutputForm,
 }
 
 /// `w=a` (default): `Transmission Front` when the file has it, else `Transmission Back`
@@ -182,6 +184,15 @@ pub enum Block {
     Auto,
     Front,
     Back,
+}
+
+/// `r=p`: one polygon with a patch-constant distribution (the renderer samples it at most 64
+/// times); `r=c`: the same polygon whose distribution returns the mean over the renderer's
+/// sample partition (parallelograms; other shapes get `r=p`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputForm {
+    Plain,
+    CellMean,
 }
 
 impl Default for Settings {
@@ -203,6 +214,7 @@ impl Default for Settings {
             thickness: 0.0,
             interpolate: false,
             block: Block::Auto,
+            output_form: OutputForm::Plain,
         }
     }
 }
@@ -317,6 +329,13 @@ fn apply_token(tok: &str, st: &mut Settings, out: &mut LineOutcome) -> Result<()
                         _ => {
                             return Err("expected w=f (Transmission Front), w=b (Transmission Back, reversed) or w=a (front if present)".into());
                         }
+                    }
+                }
+                "r" => {
+                    st.output_form = match v {
+                        "c" => OutputForm::CellMean,
+                        "p" => OutputForm::Plain,
+                        _ => return Err("expected r=c (cell-mean output) or r=p (plain polygon)".into()),
                     }
                 }
                 _ => return Err("unknown variable".into()),
