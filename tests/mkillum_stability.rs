@@ -355,3 +355,30 @@ fn an_octree_that_refers_to_its_scene_files() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("warning"), "mkillum warned: {err}");
 }
+
+/// A sun behind the façade lights nothing through the CFS: mkillum drops the window (writes
+/// nothing) and the scene still builds, with no light in the closed room.
+#[test]
+fn a_window_the_sun_cannot_reach_builds_a_dark_room() {
+    use cfsrad::radiance::RenderOptions;
+    use cfsrad::scene::{BuildOptions, Grid, MkillumSettings, Pane, Room, Scene, Window};
+    let d = tempfile::tempdir().unwrap();
+    let xml = d.path().join("clear.xml");
+    let k = standard(KLEMS_FULL);
+    write_clear(&xml, k.clone(), k, 0.8);
+    // the room is on +y: a sun toward +y stands behind the façade
+    let sun = "void light solar 0 0 3 1e6 1e6 1e6\nsolar source sun 0 0 4 0 1 0.5 0.5\n";
+    let room = Room::leso();
+    let settings = MkillumSettings { samples: 16, ..Default::default() };
+    let scene = Scene::new()
+        .room(room.clone())
+        .window(Window::new("upper", 0.1, 3.35, 2.1, 2.7, Pane::Cfs { xml: xml.clone(), settings }))
+        .add_text("sun", sun);
+    let opts = BuildOptions { mkillum: Some(ours()), mkillum_options: RenderOptions { ab: Some(0), ..Default::default() } };
+    let built = scene.build(engine(), &d.path().join("s"), &opts).unwrap_or_else(|e| panic!("{e}"));
+    let text = std::fs::read_to_string(built.dir.join("upper_illum.rad")).unwrap();
+    assert!(!text.contains("polygon"), "{text}");
+    let g = Grid::work_plane(&room, 0.8, 1.0, 0.5);
+    let v = built.illuminance(engine(), &g, &RenderOptions { ab: Some(0), ..Default::default() }).unwrap();
+    assert_eq!(v.max(), 0.0, "{:?}", v.values);
+}

@@ -775,7 +775,11 @@ impl Scene {
                         what,
                     },
                 )?;
-            files.push(write(&format!("{}_illum.rad", w.name), &out)?);
+            let illum = write(&format!("{}_illum.rad", w.name), &out)?;
+            // oconv warns about a file with no objects, which the scene treats as an error.
+            if !out.starts_with(NO_LIGHT) {
+                files.push(illum);
+            }
             mkillum_log.push((w.name.clone(), log));
             search.push(wdir);
             timings.push((format!("mkillum {}", w.name), t.elapsed()));
@@ -794,6 +798,9 @@ impl Scene {
         })
     }
 }
+
+/// What a window's illum file says when mkillum wrote nothing for it.
+const NO_LIGHT: &str = "# mkillum wrote nothing: no light reached this window";
 
 /// `oconv -f files... > out`, run in `dir`, with the engine on PATH and `search` on RAYPATH.
 fn oconv(
@@ -863,12 +870,10 @@ fn run_mkillum(
         ));
     }
     let text = String::from_utf8(out.stdout).map_err(|_| "its output is not text".to_string())?;
-    if text.trim().is_empty() {
-        return Err(format!(
-            "{} wrote nothing (stderr: {})",
-            prog.display(),
-            stderr.trim()
-        ));
+    // No light reached the window (a sun behind the façade, below the horizon): mkillum rightly
+    // drops it and writes only comments; the scene is the room without that window's light.
+    if text.lines().all(|l| l.trim().is_empty() || l.trim_start().starts_with('#')) {
+        return Ok((format!("{NO_LIGHT}\n{text}"), stderr));
     }
     Ok((text, stderr))
 }
