@@ -101,3 +101,46 @@ fn tiny_study_is_complete_and_auto_meets_its_target() {
     // every basis (the 145 incidences are 10°–12° apart).
     assert!(s.smear.iter().filter(|r| r.sigma_deg == 0.5).all(|r| r.within_5deg < 0.6 && r.analytic_within_5deg > 0.99));
 }
+
+#[test]
+fn tiny_direct_part_is_judged_against_the_exact_answer() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("bench");
+    let cfg = Config::tiny();
+    let opts = Options { config: cfg.clone(), out: out.clone(), parts: vec![Part::Direct], progress: false, command: "test".into() };
+    let s = bench::run(&opts).unwrap_or_else(|e| panic!("bench failed: {e:#}"));
+    assert_eq!(s.scenes.len(), cfg.direct_skies.len());
+    let rows: Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let rows = rows.as_array().expect("an array");
+    let per_sky = cfg.direct_ads.len() + cfg.direct_bases.len() * cfg.direct_s.len() + cfg.direct_workaround.len();
+    assert_eq!(rows.len(), per_sky * cfg.direct_skies.len(), "{rows:?}");
+    for r in rows {
+        assert_eq!(r["reference"], "exact", "{r}");
+        assert_eq!(r["block"], "transmission-front", "{r}");
+        for k in ["wall_s", "cpu_s", "rmse_rel", "mean_rel_err", "mean_lux", "reference_noise"] {
+            let v = r[k].as_f64().unwrap_or_else(|| panic!("{k} not a number in {r}"));
+            assert!(v.is_finite(), "{k} = {v} in {r}");
+        }
+    }
+    for sc in &s.scenes {
+        assert_eq!(sc.reference.kind, "exact");
+        assert!(sc.reference.values.iter().all(|v| v.is_finite() && *v > 0.0), "{}: {:?}", sc.key, sc.reference.values);
+        eprintln!("figure {} reference quadrature change {:.2e} mean {:.1} lx", sc.key, sc.reference.noise_of_mean, sc.reference.mean_lux);
+        for r in &sc.rows {
+            eprintln!("figure {} {} {} rmse_rel {:.4} mean_rel_err {:+.4}", sc.key, r.method, r.setting, r.rmse_rel, r.mean_rel_err);
+        }
+        // mkillum against the exact answer, at rtrace's default source sampling (-ds 0.2
+        // -dj 0, -u-: the same numbers every run). Measured (tiny, s=64): uniform sky RMS
+        // 3.4 % (Klems) / 4.0 % (EPFL), mean -1.0 %; clear sky with sun RMS 31 % / 13 % (the
+        // renderer samples the output source at most 64 times: a sun's peak through the
+        // window is not resolved per sensor, issue 13), mean -2.7 % / -2.3 %. The mean over
+        // the sensors is what the output's radiance sets: within 3 %; the per-sensor RMS is
+        // held to 5 % only under the uniform sky, where the distribution is smooth.
+        for r in sc.rows.iter().filter(|r| r.method.starts_with("mkillum")) {
+            assert!(r.mean_rel_err.abs() < 0.03, "{} {}: mean error {:+.4} against the exact answer", sc.key, r.method, r.mean_rel_err);
+            if sc.key == "direct-uniform" {
+                assert!(r.rmse_rel < 0.05, "{} {}: RMS {:.4} against the exact answer", sc.key, r.method, r.rmse_rel);
+            }
+        }
+    }
+}

@@ -21,9 +21,11 @@ pub enum Part {
     Noise,
     /// Sky only against sky with sun: what each asks of the basis.
     Sky,
+    /// A black room with the CFS window only: every method against the exact direct light.
+    Direct,
 }
 
-pub const ALL_PARTS: [Part; 7] = [Part::Office, Part::Simple, Part::Smear, Part::Sweep, Part::Grazing, Part::Noise, Part::Sky];
+pub const ALL_PARTS: [Part; 8] = [Part::Direct, Part::Office, Part::Simple, Part::Smear, Part::Sweep, Part::Grazing, Part::Noise, Part::Sky];
 
 impl Part {
     pub fn name(self) -> &'static str {
@@ -35,6 +37,7 @@ impl Part {
             Part::Grazing => "grazing",
             Part::Noise => "noise",
             Part::Sky => "sky",
+            Part::Direct => "direct",
         }
     }
 }
@@ -71,6 +74,21 @@ pub struct Config {
     pub sweep_methods: Vec<(OutputBasis, bool)>,
     /// Settings of the simple scene: how many ladder steps.
     pub simple_steps: usize,
+    /// The direct part: its skies ([`direct::SKIES`]), the BSDF material's -ad ladder,
+    /// mkillum's s ladder and bases, the workaround's s ladder, and the exact reference's
+    /// quadrature tolerance.
+    pub direct_skies: Vec<String>,
+    pub direct_ads: Vec<u32>,
+    pub direct_s: Vec<u32>,
+    #[serde(serialize_with = "ser_bases")]
+    pub direct_bases: Vec<OutputBasis>,
+    pub direct_workaround: Vec<u32>,
+    pub direct_tol: f64,
+}
+
+fn ser_bases<S: serde::Serializer>(v: &[OutputBasis], s: S) -> Result<S::Ok, S::Error> {
+    let names: Vec<&str> = v.iter().map(|&b| methods::basis_key(b)).collect();
+    names.serialize(s)
 }
 
 fn ser_methods<S: serde::Serializer>(v: &[(OutputBasis, bool)], s: S) -> Result<S::Ok, S::Error> {
@@ -101,6 +119,12 @@ impl Config {
             sweep_steps: 21,
             sweep_methods: vec![(OutputBasis::KlemsFull, false), (OutputBasis::KlemsFull, true)],
             simple_steps: 2,
+            direct_skies: vec!["uniform".into(), "clear".into(), "overcast".into()],
+            direct_ads: vec![256, 1024, 4096, 16384],
+            direct_s: vec![64, 256, 1024],
+            direct_bases: vec![OutputBasis::Epfl, OutputBasis::Tregenza, OutputBasis::KlemsFull],
+            direct_workaround: vec![16, 64],
+            direct_tol: 1e-4,
         }
     }
 
@@ -133,6 +157,12 @@ impl Config {
                 (OutputBasis::Epfl, true),
             ],
             simple_steps: 3,
+            direct_skies: vec!["uniform".into(), "clear".into(), "overcast".into()],
+            direct_ads: vec![256, 1024, 4096, 16384, 65536],
+            direct_s: vec![64, 256, 1024, 4096],
+            direct_bases: vec![OutputBasis::Epfl, OutputBasis::Tregenza, OutputBasis::KlemsFull],
+            direct_workaround: vec![16, 64, 256],
+            direct_tol: 1e-4,
         }
     }
 
@@ -155,7 +185,20 @@ impl Config {
             sweep_steps: 3,
             sweep_methods: vec![(OutputBasis::KlemsFull, false), (OutputBasis::KlemsFull, true)],
             simple_steps: 1,
+            direct_skies: vec!["uniform".into(), "clear".into()],
+            direct_ads: vec![256],
+            direct_s: vec![64],
+            direct_bases: vec![OutputBasis::KlemsFull, OutputBasis::Epfl],
+            direct_workaround: Vec::new(),
+            direct_tol: 1e-3,
         }
+    }
+}
+
+impl Config {
+    /// The exact reference's view-factor quadrature.
+    pub fn direct_quadrature(&self) -> crate::reference::Quadrature {
+        crate::reference::Quadrature { tol: self.direct_tol, ..Default::default() }
     }
 }
 

@@ -45,6 +45,16 @@ impl Method {
             Method::Closed => "cfs-left-out".into(),
         }
     }
+    /// The transmission block of the bench's sample files this method computes from. The
+    /// samples carry only `Transmission Front`, so every method reads that one; given both
+    /// blocks the BSDF material (and the workaround's pane) would compute from
+    /// `Transmission Back` (findings.md), mkillum from Front (`w=a`).
+    pub fn block(&self) -> Option<&'static str> {
+        match self {
+            Method::Closed => None,
+            _ => Some("transmission-front"),
+        }
+    }
     pub fn label(&self) -> String {
         match self {
             Method::BsdfMaterial => "BSDF material (rtrace)".into(),

@@ -8,6 +8,7 @@
 
 
 pub mod auto;
+pub mod direct;
 pub mod methods;
 pub mod metrics;
 pub mod report;
@@ -75,6 +76,7 @@ pub fn run(opts: &Options) -> anyhow::Result<Study> {
         + if has(Part::Office) { office_n } else { 0 }
         + if has(Part::Simple) { simple_n } else { 0 }
         + if has(Part::Sweep) { sweep_n } else { 0 }
+        + if has(Part::Direct) { direct::steps(cfg) } else { 0 }
         + [Part::Smear, Part::Grazing, Part::Noise, Part::Sky].iter().filter(|p| has(**p)).count();
     let pb = ProgressBar::with_draw_target(
         Some(total as u64),
@@ -117,6 +119,9 @@ pub fn run(opts: &Options) -> anyhow::Result<Study> {
         None
     };
 
+    if has(Part::Direct) {
+        study.scenes.extend(direct::run(&ctx, cfg, &lumi, &pr)?);
+    }
     if has(Part::Office) {
         let methods: Vec<(Method, Vec<Setting>)> = std::iter::once((
             Method::BsdfMaterial,

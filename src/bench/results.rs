@@ -39,11 +39,22 @@ pub struct Row {
     pub auto_target: Option<f64>,
     /// mkillum's warnings, if any.
     pub note: Option<String>,
+    /// What the errors are against: `exact` (computed without the renderer, src/reference)
+    /// or `converged` (the BSDF material at high settings, two runs).
+    pub reference: String,
+    /// The reference's own error: relative RMS noise of the two-run mean (`converged`), or
+    /// the largest relative change of the view-factor quadrature at its last doubling
+    /// (`exact`).
+    pub reference_noise: f64,
+    /// The transmission block of the BSDF file the method computes from.
+    pub block: Option<String>,
 }
 
 /// The reference of a scene.
 #[derive(Debug, Clone, Serialize)]
 pub struct Reference {
+    /// `exact` or `converged` (see [`Row::reference`]).
+    pub kind: String,
     pub method: String,
     pub ab: u32,
     pub ad: u32,
@@ -116,7 +127,11 @@ pub fn summary_text(s: &Study) -> String {
     let mut t = String::new();
     use std::fmt::Write as _;
     for sc in &s.scenes {
-        let _ = writeln!(t, "{}: reference {} -ab {} -ad {} (2 runs), mean {:.0} lx, noise of the mean {:.2} % (one run {:.2} %)", sc.key, sc.reference.method, sc.reference.ab, sc.reference.ad, sc.reference.mean_lux, 100.0 * sc.reference.noise_of_mean, 100.0 * sc.reference.noise_per_run);
+        if sc.reference.kind == "exact" {
+            let _ = writeln!(t, "{}: reference exact ({}), mean {:.0} lx, quadrature change {:.1e}", sc.key, sc.reference.method, sc.reference.mean_lux, sc.reference.noise_of_mean);
+        } else {
+            let _ = writeln!(t, "{}: reference {} -ab {} -ad {} (2 runs), mean {:.0} lx, noise of the mean {:.2} % (one run {:.2} %)", sc.key, sc.reference.method, sc.reference.ab, sc.reference.ad, sc.reference.mean_lux, 100.0 * sc.reference.noise_of_mean, 100.0 * sc.reference.noise_per_run);
+        }
         for r in &sc.rows {
             let _ = writeln!(t, "  {:<22} {:<18} {:>8.2} s wall {:>8.2} s cpu  rmse {:>6.2} %  mean {:>+6.2} %{}{}", r.method, r.setting, r.wall_s, r.cpu_s, 100.0 * r.rmse_rel, 100.0 * r.mean_rel_err, if r.pareto { "  *front" } else { "" }, r.mean_lum_rel_err.map(|e| format!("  picture mean {:+.2} %", 100.0 * e)).unwrap_or_default());
         }

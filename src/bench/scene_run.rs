@@ -50,6 +50,7 @@ pub(super) fn run_scene(
         lum_noise = Some((ms[0] - ms[1]).abs() / (ms[0] + ms[1]));
     }
     let reference = Reference {
+        kind: "converged".into(),
         method: Method::BsdfMaterial.key(),
         ab: refp.ab,
         ad: cfg.ref_ad,
@@ -114,6 +115,9 @@ pub(super) fn run_scene(
                 let w: Vec<String> = prep.built.mkillum_log.iter().flat_map(|(_, l)| l.lines().filter(|x| x.contains("warning")).map(str::to_string)).collect();
                 (!w.is_empty()).then(|| w.join("; "))
             },
+            reference: "converged".into(),
+            reference_noise: noise_of_mean,
+            block: method.block().map(str::to_string),
         });
     };
 
@@ -214,9 +218,32 @@ pub(super) fn run_scene(
     for i in metrics::pareto_front(&pts) {
         rows[i].pareto = true;
     }
+    let ratios = ratios(&rows);
+    let workaround_bias = rows
+        .iter()
+        .filter(|r| r.method == "upstream-workaround")
+        .max_by(|a, b| a.wall_s.total_cmp(&b.wall_s))
+        .map(|r| (r.mean_rel_err, r.rmse_rel));
+    Ok(SceneResult {
+        key: key.into(),
+        label: spec.label.clone(),
+        grid_points: values.len(),
+        reference,
+        rows,
+        ratios,
+        auto: decisions,
+        workaround_bias,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+
+/// Time to 5 % and 2 % RMS error per method, and its ratio to the BSDF material's in the same
+/// run.
+pub(super) fn ratios(rows: &[Row]) -> Vec<Ratio> {
     let mut ratios = Vec::new();
     let mut names: Vec<String> = Vec::new();
-    for r in &rows {
+    for r in rows {
         if !names.contains(&r.method) && r.method != "auto" {
             names.push(r.method.clone());
         }
@@ -241,21 +268,5 @@ pub(super) fn run_scene(
             });
         }
     }
-    let workaround_bias = rows
-        .iter()
-        .filter(|r| r.method == "upstream-workaround")
-        .max_by(|a, b| a.wall_s.total_cmp(&b.wall_s))
-        .map(|r| (r.mean_rel_err, r.rmse_rel));
-    Ok(SceneResult {
-        key: key.into(),
-        label: spec.label.clone(),
-        grid_points: values.len(),
-        reference,
-        rows,
-        ratios,
-        auto: decisions,
-        workaround_bias,
-        seconds: t0.elapsed().as_secs_f64(),
-    })
+    ratios
 }
-
