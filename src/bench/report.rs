@@ -97,7 +97,7 @@ where
     chart
         .configure_mesh()
         .x_desc("wall time per run, scene preparation + work-plane grid (s, log)")
-        .y_desc("RMS relative error of work-plane illuminance (%, log)")
+        .y_desc(if sc.reference.kind == "exact" { "RMS relative error at the sensors against the exact answer (%, log)" } else { "RMS relative error of work-plane illuminance (%, log)" })
         .label_style(("cfsrad-sans", 13))
         .axis_desc_style(("cfsrad-sans", 14))
         .draw()
@@ -265,6 +265,13 @@ pub fn html(s: &Study) -> String {
         let stem = if sc.key == "office" { "pareto".to_string() } else { format!("pareto_{}", sc.key) };
         let _ = writeln!(h, "<h2>Scene: {}</h2>\n<p>{}</p>", esc(&sc.key), esc(&sc.label));
         let r = &sc.reference;
+        if r.kind == "exact" {
+            let _ = writeln!(
+                h,
+                "<p>Reference: <b>exact</b>, no renderer: {} ({} sensors: work plane, facing the window 0.5–3 m, ceiling 0.05–1 m from the façade; {:.1} s): mean {:.0} lx; quadrature's last change {:.1e}. Every method computes from the file's <code>Transmission Front</code> block (the only one the samples have). mkillum and the workaround are rendered at rtrace's defaults (-ab 0, -ds 0.2, -dj 0); the BSDF material at -ab 2 (sensor → pane → sky).</p>",
+                esc(&r.method), r.points, r.wall_s, r.mean_lux, r.noise_of_mean
+            );
+        } else {
         let _ = writeln!(
             h,
             "<p>Reference: {} -ab {} -ad {} ({} runs, {} sensors, {:.1} s): mean {:.0} lx; <b>noise of the reference {}</b> (one run {}).{}</p>",
@@ -274,6 +281,7 @@ pub fn html(s: &Study) -> String {
                 _ => String::new(),
             }
         );
+        }
         let _ = writeln!(h, "<p><img src=\"{stem}.png\" alt=\"error against time, {}\"><br><a href=\"{stem}.svg\">{stem}.svg</a></p>", esc(&sc.key));
         h += "<h3>Time to reach 5 % and 2 % error, as a ratio against the BSDF material of the same run</h3>\n<table><tr><th class=\"l\">method</th><th>5 %: time</th><th>ratio</th><th>2 %: time</th><th>ratio</th></tr>\n";
         let mut names: Vec<&str> = Vec::new();
@@ -331,7 +339,7 @@ pub fn html(s: &Study) -> String {
             );
         }
         h += "</table>\n<p>◆ on the Pareto front (green); auto in red.</p>\n";
-        h += &repro(s, &sc.key);
+        h += &repro(s, if sc.key.starts_with("direct-") { "direct" } else { &sc.key });
     }
     h += "<h2>Stability: where methods fail</h2>\n";
     if !s.smear.is_empty() {
