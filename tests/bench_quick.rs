@@ -117,6 +117,7 @@ fn tiny_direct_part_is_judged_against_the_exact_answer() {
     for r in rows {
         assert_eq!(r["reference"], "exact", "{r}");
         assert_eq!(r["block"], "transmission-front", "{r}");
+        assert!(r["basis_error"].as_f64().is_some_and(f64::is_finite), "{r}");
         for k in ["wall_s", "cpu_s", "rmse_rel", "mean_rel_err", "mean_lux", "reference_noise"] {
             let v = r[k].as_f64().unwrap_or_else(|| panic!("{k} not a number in {r}"));
             assert!(v.is_finite(), "{k} = {v} in {r}");

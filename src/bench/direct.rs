@@ -161,6 +161,14 @@ pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyh
             mean_lum: None,
             lum_noise_of_mean: None,
         };
+        // The exact answer through each basis's own file: the basis's share of the error.
+        let mut through_basis: Vec<(OutputBasis, f64)> = Vec::new();
+        for &b in &cfg.direct_bases {
+            let m = exact::direct::front_matrix(ctx.xml(b)?)?;
+            let light = daylight(engine, &spec.sky)?;
+            let (v, _) = exact_lux(&spec, &m, &light, &sensors, cfg.direct_quadrature())?;
+            through_basis.push((b, metrics::rmse_rel(&v, &values)));
+        }
         pr.done();
         let sdir = ctx.work.join(key);
         let mut rows = Vec::new();
@@ -214,6 +222,11 @@ pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyh
                     reference: "exact".into(),
                     reference_noise: change,
                     block: method.block().map(str::to_string),
+                    basis_error: Some(match &method {
+                        Method::Mkillum { basis, .. } => through_basis.iter().find(|x| x.0 == *basis).map_or(f64::NAN, |x| x.1),
+                        // the EPFL file itself
+                        _ => 0.0,
+                    }),
                 });
                 if matches!(method, Method::BsdfMaterial) && shared.is_none() {
                     shared = Some(prep);

@@ -325,15 +325,15 @@ pub fn html(s: &Study) -> String {
                 esc(&d.rule)
             );
         }
-        h += "<table><tr><th class=\"l\">method</th><th class=\"l\">setting</th><th>-ab</th><th>prepare wall / cpu (s)</th><th>grid wall / cpu (s)</th><th>total wall / cpu (s)</th><th>RMS error</th><th>mean error</th><th>picture: time (s)</th><th>mean luminance error</th></tr>\n";
+        h += "<table><tr><th class=\"l\">method</th><th class=\"l\">setting</th><th>-ab</th><th>prepare wall / cpu (s)</th><th>grid wall / cpu (s)</th><th>total wall / cpu (s)</th><th>RMS error</th><th>of it the basis's</th><th>mean error</th><th>picture: time (s)</th><th>mean luminance error</th></tr>\n";
         for r in &sc.rows {
             let class = if r.method == "auto" { " class=\"auto\"" } else if r.pareto { " class=\"front\"" } else { "" };
             let _ = writeln!(
                 h,
-                "<tr{class}><td class=\"l\">{}{}</td><td class=\"l\">{}</td><td>{}</td><td>{:.2} / {:.2}</td><td>{:.2} / {:.2}</td><td>{:.2} / {:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                "<tr{class}><td class=\"l\">{}{}</td><td class=\"l\">{}</td><td>{}</td><td>{:.2} / {:.2}</td><td>{:.2} / {:.2}</td><td>{:.2} / {:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                 esc(&r.method), if r.pareto { " ◆" } else { "" }, esc(&r.setting), r.ab,
                 r.prepare_wall_s, r.prepare_cpu_s, r.grid_wall_s, r.grid_cpu_s, r.wall_s, r.cpu_s,
-                pct(r.rmse_rel), pct(r.mean_rel_err),
+                pct(r.rmse_rel), r.basis_error.map(pct).unwrap_or("–".into()), pct(r.mean_rel_err),
                 r.render_wall_s.map(|x| format!("{x:.2}")).unwrap_or("–".into()),
                 r.mean_lum_rel_err.map(pct).unwrap_or("–".into())
             );

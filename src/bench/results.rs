@@ -48,6 +48,10 @@ pub struct Row {
     pub reference_noise: f64,
     /// The transmission block of the BSDF file the method computes from.
     pub block: Option<String>,
+    /// Direct part: the RMS error of the exact answer computed through this method's own
+    /// file (its basis) against the exact answer of the EPFL sample: what the basis costs
+    /// before any rendering; the rest of `rmse_rel` is the renderer's.
+    pub basis_error: Option<f64>,
 }
 
 /// The reference of a scene.
@@ -133,7 +137,7 @@ pub fn summary_text(s: &Study) -> String {
             let _ = writeln!(t, "{}: reference {} -ab {} -ad {} (2 runs), mean {:.0} lx, noise of the mean {:.2} % (one run {:.2} %)", sc.key, sc.reference.method, sc.reference.ab, sc.reference.ad, sc.reference.mean_lux, 100.0 * sc.reference.noise_of_mean, 100.0 * sc.reference.noise_per_run);
         }
         for r in &sc.rows {
-            let _ = writeln!(t, "  {:<22} {:<18} {:>8.2} s wall {:>8.2} s cpu  rmse {:>6.2} %  mean {:>+6.2} %{}{}", r.method, r.setting, r.wall_s, r.cpu_s, 100.0 * r.rmse_rel, 100.0 * r.mean_rel_err, if r.pareto { "  *front" } else { "" }, r.mean_lum_rel_err.map(|e| format!("  picture mean {:+.2} %", 100.0 * e)).unwrap_or_default());
+            let _ = writeln!(t, "  {:<22} {:<18} {:>8.2} s wall {:>8.2} s cpu  rmse {:>6.2} %  mean {:>+6.2} %{}{}{}", r.method, r.setting, r.wall_s, r.cpu_s, 100.0 * r.rmse_rel, 100.0 * r.mean_rel_err, r.basis_error.filter(|e| *e > 0.0).map(|e| format!("  (basis alone {:.2} %)", 100.0 * e)).unwrap_or_default(), if r.pareto { "  *front" } else { "" }, r.mean_lum_rel_err.map(|e| format!("  picture mean {:+.2} %", 100.0 * e)).unwrap_or_default());
         }
         for q in &sc.ratios {
             let _ = writeln!(t, "  time to {:.0} %: {:<22} {}", q.target * 100.0, q.method, match (q.seconds, q.ratio) {

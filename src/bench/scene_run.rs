@@ -118,6 +118,7 @@ pub(super) fn run_scene(
             reference: "converged".into(),
             reference_noise: noise_of_mean,
             block: method.block().map(str::to_string),
+            basis_error: None,
         });
     };
 
