@@ -304,7 +304,8 @@ fn workaround_mkillum(
         let _ = writeln!(input, "  {} {} {}", v[0], v[1], v[2]);
     }
     let mut c = engine.command("mkillum");
-    c.args(["-ab", "1", "-ad", "128", "-as", "0", "-aa", "0", "-lw", "1e-4"])
+    // -u-: upstream's default -u+ seeds from the clock; a rerun must give the same output.
+    c.args(["-ab", "1", "-ad", "128", "-as", "0", "-aa", "0", "-lw", "1e-4", "-u-"])
         .arg(&base.octree)
         .current_dir(&wdir)
         .stdin(std::process::Stdio::piped())
