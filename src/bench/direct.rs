@@ -222,6 +222,8 @@ pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyh
                     reference: "exact".into(),
                     reference_noise: change,
                     block: method.block().map(str::to_string),
+                    rmse_rel_radiosity: None,
+                    mean_rel_err_radiosity: None,
                     basis_error: Some(match &method {
                         Method::Mkillum { basis, .. } => through_basis.iter().find(|x| x.0 == *basis).map_or(f64::NAN, |x| x.1),
                         // the EPFL file itself
@@ -251,6 +253,7 @@ pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyh
             ratios,
             auto: Vec::new(),
             workaround_bias,
+            radiosity: None,
             seconds: t0.elapsed().as_secs_f64(),
         });
     }

@@ -52,6 +52,24 @@ pub struct Row {
     /// file (its basis) against the exact answer of the EPFL sample: what the basis costs
     /// before any rendering; the rest of `rmse_rel` is the renderer's.
     pub basis_error: Option<f64>,
+    /// Office / simple scene: the errors against the radiosity solution (`reference::radiosity`),
+    /// the exact interreflected answer, beside those against the converged BSDF material.
+    pub rmse_rel_radiosity: Option<f64>,
+    pub mean_rel_err_radiosity: Option<f64>,
+}
+
+/// The radiosity reference of a box-room scene: cells of `h` m, the windows' emission from
+/// their matrix (the CFS's `Transmission Front`, EPFL file) and glass under the same sky.
+#[derive(Debug, Clone, Serialize)]
+pub struct RadiosityRef {
+    pub h: f64,
+    pub wall_s: f64,
+    pub mean_lux: f64,
+    pub values: Vec<f64>,
+    /// The converged BSDF-material reference against it: how much of a method's "error"
+    /// against that reference is the reference's own (it converges from below).
+    pub bsdf_reference_rmse: f64,
+    pub bsdf_reference_mean_err: f64,
 }
 
 /// The reference of a scene.
@@ -98,6 +116,7 @@ pub struct SceneResult {
     /// The workaround's bias: its signed mean error at its most converged setting, and that
     /// setting's RMS error.
     pub workaround_bias: Option<(f64, f64)>,
+    pub radiosity: Option<RadiosityRef>,
     pub seconds: f64,
 }
 
@@ -136,8 +155,14 @@ pub fn summary_text(s: &Study) -> String {
         } else {
             let _ = writeln!(t, "{}: reference {} -ab {} -ad {} (2 runs), mean {:.0} lx, noise of the mean {:.2} % (one run {:.2} %)", sc.key, sc.reference.method, sc.reference.ab, sc.reference.ad, sc.reference.mean_lux, 100.0 * sc.reference.noise_of_mean, 100.0 * sc.reference.noise_per_run);
         }
+        if let Some(x) = &sc.radiosity {
+            let _ = writeln!(t, "  radiosity reference (cells {} m, {:.1} s): mean {:.0} lx; the BSDF-material reference against it: RMS {:.2} %, mean {:+.2} %", x.h, x.wall_s, x.mean_lux, 100.0 * x.bsdf_reference_rmse, 100.0 * x.bsdf_reference_mean_err);
+        }
         for r in &sc.rows {
             let _ = writeln!(t, "  {:<22} {:<18} {:>8.2} s wall {:>8.2} s cpu  rmse {:>6.2} %  mean {:>+6.2} %{}{}{}", r.method, r.setting, r.wall_s, r.cpu_s, 100.0 * r.rmse_rel, 100.0 * r.mean_rel_err, r.basis_error.filter(|e| *e > 0.0).map(|e| format!("  (basis alone {:.2} %)", 100.0 * e)).unwrap_or_default(), if r.pareto { "  *front" } else { "" }, r.mean_lum_rel_err.map(|e| format!("  picture mean {:+.2} %", 100.0 * e)).unwrap_or_default());
+            if let (Some(a), Some(b)) = (r.rmse_rel_radiosity, r.mean_rel_err_radiosity) {
+                let _ = writeln!(t, "  {:<22} {:<18} against radiosity: rmse {:>6.2} %  mean {:>+6.2} %", "", "", 100.0 * a, 100.0 * b);
+            }
         }
         for q in &sc.ratios {
             let _ = writeln!(t, "  time to {:.0} %: {:<22} {}", q.target * 100.0, q.method, match (q.seconds, q.ratio) {

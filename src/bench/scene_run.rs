@@ -67,6 +67,10 @@ pub(super) fn run_scene(
     };
     pr.done();
 
+    pr.step(format!("{key}: radiosity reference"));
+    let radiosity = radiosity_reference(ctx, spec, &grid, &values)?;
+    let rad_values = radiosity.values.clone();
+
     let mut rows: Vec<Row> = Vec::new();
     // The best error any mkillum setting reaches in this run (auto's fall-back, below).
     let mk_floor = std::cell::Cell::new(f64::INFINITY);
@@ -119,6 +123,8 @@ pub(super) fn run_scene(
             reference_noise: noise_of_mean,
             block: method.block().map(str::to_string),
             basis_error: None,
+            rmse_rel_radiosity: Some(metrics::rmse_rel(e, &rad_values)),
+            mean_rel_err_radiosity: Some(metrics::mean_rel_err(e, &rad_values)),
         });
     };
 
@@ -234,6 +240,7 @@ pub(super) fn run_scene(
         ratios,
         auto: decisions,
         workaround_bias,
+        radiosity: Some(radiosity),
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
@@ -270,4 +277,40 @@ pub(super) fn ratios(rows: &[Row]) -> Vec<Ratio> {
         }
     }
     ratios
+}
+
+/// Cell size (m) of the radiosity reference.
+pub const RADIOSITY_H: f64 = 0.25;
+
+/// The radiosity solution of the scene's box room at the grid's sensors (lux).
+fn radiosity_reference(ctx: &Ctx, spec: &SceneSpec, grid: &crate::scene::Grid, bsdf_ref: &[f64]) -> anyhow::Result<RadiosityRef> {
+    use crate::reference::{self as exact, Daylight, SunSpread};
+    let ((values, _), c) = metrics::measure(|| -> anyhow::Result<(Vec<f64>, ())> {
+        let light = match &spec.sky {
+            SkySpec::Gensky(g) => Daylight::parse(&g.run(ctx.engine)?.text, "gensky")?,
+            SkySpec::Text(_) => return Err(anyhow!("the radiosity reference needs a gensky sky")),
+        };
+        let m = exact::direct::front_matrix(ctx.xml(OutputBasis::Epfl)?)?;
+        let mut em = vec![exact::Emitter::matrix_window(exact::Window::new(&spec.upper.vertices(), [0.0, 0.0, 1.0])?, &m, &light, SunSpread::Column)];
+        let mut windows = vec![spec.upper.clone()];
+        if let Some(l) = &spec.lower {
+            let tn = match l.pane {
+                Pane::Glass { transmittance } => crate::scene::glass_transmissivity(transmittance),
+                _ => return Err(anyhow!("the radiosity reference knows plain glass only in the lower window")),
+            };
+            em.push(exact::Emitter::glass_window(exact::Window::new(&l.vertices(), [0.0, 0.0, 1.0])?, tn, &light));
+            windows.push(l.clone());
+        }
+        let room = exact::radiosity::BoxRoom::from_scene(&spec.room, &windows);
+        let sol = exact::radiosity::solve(&room, &em, RADIOSITY_H, 1e-3)?;
+        Ok((grid.points().iter().map(|&p| crate::picture::EFFICACY * sol.irradiance(p, grid.normal)).collect(), ()))
+    })?;
+    Ok(RadiosityRef {
+        h: RADIOSITY_H,
+        wall_s: c.wall_s,
+        mean_lux: metrics::mean(&values),
+        bsdf_reference_rmse: metrics::rmse_rel(bsdf_ref, &values),
+        bsdf_reference_mean_err: metrics::mean_rel_err(bsdf_ref, &values),
+        values,
+    })
 }
