@@ -84,6 +84,9 @@ pub struct Config {
     pub direct_bases: Vec<OutputBasis>,
     pub direct_workaround: Vec<u32>,
     pub direct_tol: f64,
+    /// Cell size (m) of the office's and simple scene's radiosity reference; None: none
+    /// (38 s in a release build at 0.25 m, too long for the debug test suite).
+    pub radiosity_h: Option<f64>,
 }
 
 fn ser_bases<S: serde::Serializer>(v: &[OutputBasis], s: S) -> Result<S::Ok, S::Error> {
@@ -125,6 +128,7 @@ impl Config {
             direct_bases: vec![OutputBasis::Epfl, OutputBasis::Tregenza, OutputBasis::KlemsFull],
             direct_workaround: vec![16, 64],
             direct_tol: 1e-4,
+            radiosity_h: Some(0.25),
         }
     }
 
@@ -163,6 +167,7 @@ impl Config {
             direct_bases: vec![OutputBasis::Epfl, OutputBasis::Tregenza, OutputBasis::KlemsFull],
             direct_workaround: vec![16, 64, 256],
             direct_tol: 1e-4,
+            radiosity_h: Some(0.25),
         }
     }
 
@@ -191,6 +196,7 @@ impl Config {
             direct_bases: vec![OutputBasis::KlemsFull, OutputBasis::Epfl],
             direct_workaround: Vec::new(),
             direct_tol: 1e-3,
+            radiosity_h: None,
         }
     }
 }

@@ -67,9 +67,14 @@ pub(super) fn run_scene(
     };
     pr.done();
 
-    pr.step(format!("{key}: radiosity reference"));
-    let radiosity = radiosity_reference(ctx, spec, &grid, &values)?;
-    let rad_values = radiosity.values.clone();
+    let radiosity = match cfg.radiosity_h {
+        Some(h) => {
+            pr.step(format!("{key}: radiosity reference"));
+            Some(radiosity_reference(ctx, spec, &grid, &values, h)?)
+        }
+        None => None,
+    };
+    let rad_values: Option<Vec<f64>> = radiosity.as_ref().map(|r| r.values.clone());
 
     let mut rows: Vec<Row> = Vec::new();
     // The best error any mkillum setting reaches in this run (auto's fall-back, below).
@@ -123,8 +128,8 @@ pub(super) fn run_scene(
             reference_noise: noise_of_mean,
             block: method.block().map(str::to_string),
             basis_error: None,
-            rmse_rel_radiosity: Some(metrics::rmse_rel(e, &rad_values)),
-            mean_rel_err_radiosity: Some(metrics::mean_rel_err(e, &rad_values)),
+            rmse_rel_radiosity: rad_values.as_ref().map(|r| metrics::rmse_rel(e, r)),
+            mean_rel_err_radiosity: rad_values.as_ref().map(|r| metrics::mean_rel_err(e, r)),
         });
     };
 
@@ -240,7 +245,7 @@ pub(super) fn run_scene(
         ratios,
         auto: decisions,
         workaround_bias,
-        radiosity: Some(radiosity),
+        radiosity,
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
@@ -279,11 +284,8 @@ pub(super) fn ratios(rows: &[Row]) -> Vec<Ratio> {
     ratios
 }
 
-/// Cell size (m) of the radiosity reference.
-pub const RADIOSITY_H: f64 = 0.25;
-
 /// The radiosity solution of the scene's box room at the grid's sensors (lux).
-fn radiosity_reference(ctx: &Ctx, spec: &SceneSpec, grid: &crate::scene::Grid, bsdf_ref: &[f64]) -> anyhow::Result<RadiosityRef> {
+fn radiosity_reference(ctx: &Ctx, spec: &SceneSpec, grid: &crate::scene::Grid, bsdf_ref: &[f64], h: f64) -> anyhow::Result<RadiosityRef> {
     use crate::reference::{self as exact, Daylight, SunSpread};
     let ((values, _), c) = metrics::measure(|| -> anyhow::Result<(Vec<f64>, ())> {
         let light = match &spec.sky {
@@ -302,11 +304,11 @@ fn radiosity_reference(ctx: &Ctx, spec: &SceneSpec, grid: &crate::scene::Grid, b
             windows.push(l.clone());
         }
         let room = exact::radiosity::BoxRoom::from_scene(&spec.room, &windows);
-        let sol = exact::radiosity::solve(&room, &em, RADIOSITY_H, 1e-3)?;
+        let sol = exact::radiosity::solve(&room, &em, h, 1e-3)?;
         Ok((grid.points().iter().map(|&p| crate::picture::EFFICACY * sol.irradiance(p, grid.normal)).collect(), ()))
     })?;
     Ok(RadiosityRef {
-        h: RADIOSITY_H,
+        h,
         wall_s: c.wall_s,
         mean_lux: metrics::mean(&values),
         bsdf_reference_rmse: metrics::rmse_rel(bsdf_ref, &values),
