@@ -45,6 +45,16 @@ impl Method {
             Method::Closed => "cfs-left-out".into(),
         }
     }
+    /// The transmission block of the bench's sample files this method computes from. The
+    /// samples carry only `Transmission Front`, so every method reads that one; given both
+    /// blocks the BSDF material (and the workaround's pane) would compute from
+    /// `Transmission Back` (findings.md), mkillum from Front (`w=a`).
+    pub fn block(&self) -> Option<&'static str> {
+        match self {
+            Method::Closed => None,
+            _ => Some("transmission-front"),
+        }
+    }
     pub fn label(&self) -> String {
         match self {
             Method::BsdfMaterial => "BSDF material (rtrace)".into(),
@@ -294,7 +304,8 @@ fn workaround_mkillum(
         let _ = writeln!(input, "  {} {} {}", v[0], v[1], v[2]);
     }
     let mut c = engine.command("mkillum");
-    c.args(["-u-", "-ab", "1", "-ad", "128", "-as", "0", "-aa", "0", "-lw", "1e-4"])
+    // -u-: upstream's default -u+ seeds from the clock; a rerun must give the same output.
+    c.args(["-ab", "1", "-ad", "128", "-as", "0", "-aa", "0", "-lw", "1e-4", "-u-"])
         .arg(&base.octree)
         .current_dir(&wdir)
         .stdin(std::process::Stdio::piped())

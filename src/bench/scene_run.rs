@@ -50,6 +50,7 @@ pub(super) fn run_scene(
         lum_noise = Some((ms[0] - ms[1]).abs() / (ms[0] + ms[1]));
     }
     let reference = Reference {
+        kind: "converged".into(),
         method: Method::BsdfMaterial.key(),
         ab: refp.ab,
         ad: cfg.ref_ad,
@@ -65,6 +66,15 @@ pub(super) fn run_scene(
         lum_noise_of_mean: lum_noise,
     };
     pr.done();
+
+    let radiosity = match cfg.radiosity_h {
+        Some(h) => {
+            pr.step(format!("{key}: radiosity reference"));
+            Some(radiosity_reference(ctx, spec, &grid, &values, h)?)
+        }
+        None => None,
+    };
+    let rad_values: Option<Vec<f64>> = radiosity.as_ref().map(|r| r.values.clone());
 
     let mut rows: Vec<Row> = Vec::new();
     // The best error any mkillum setting reaches in this run (auto's fall-back, below).
@@ -114,6 +124,12 @@ pub(super) fn run_scene(
                 let w: Vec<String> = prep.built.mkillum_log.iter().flat_map(|(_, l)| l.lines().filter(|x| x.contains("warning")).map(str::to_string)).collect();
                 (!w.is_empty()).then(|| w.join("; "))
             },
+            reference: "converged".into(),
+            reference_noise: noise_of_mean,
+            block: method.block().map(str::to_string),
+            basis_error: None,
+            rmse_rel_radiosity: rad_values.as_ref().map(|r| metrics::rmse_rel(e, r)),
+            mean_rel_err_radiosity: rad_values.as_ref().map(|r| metrics::mean_rel_err(e, r)),
         });
     };
 
@@ -214,9 +230,33 @@ pub(super) fn run_scene(
     for i in metrics::pareto_front(&pts) {
         rows[i].pareto = true;
     }
+    let ratios = ratios(&rows);
+    let workaround_bias = rows
+        .iter()
+        .filter(|r| r.method == "upstream-workaround")
+        .max_by(|a, b| a.wall_s.total_cmp(&b.wall_s))
+        .map(|r| (r.mean_rel_err, r.rmse_rel));
+    Ok(SceneResult {
+        key: key.into(),
+        label: spec.label.clone(),
+        grid_points: values.len(),
+        reference,
+        rows,
+        ratios,
+        auto: decisions,
+        workaround_bias,
+        radiosity,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+
+/// Time to 5 % and 2 % RMS error per method, and its ratio to the BSDF material's in the same
+/// run.
+pub(super) fn ratios(rows: &[Row]) -> Vec<Ratio> {
     let mut ratios = Vec::new();
     let mut names: Vec<String> = Vec::new();
-    for r in &rows {
+    for r in rows {
         if !names.contains(&r.method) && r.method != "auto" {
             names.push(r.method.clone());
         }
@@ -241,21 +281,38 @@ pub(super) fn run_scene(
             });
         }
     }
-    let workaround_bias = rows
-        .iter()
-        .filter(|r| r.method == "upstream-workaround")
-        .max_by(|a, b| a.wall_s.total_cmp(&b.wall_s))
-        .map(|r| (r.mean_rel_err, r.rmse_rel));
-    Ok(SceneResult {
-        key: key.into(),
-        label: spec.label.clone(),
-        grid_points: values.len(),
-        reference,
-        rows,
-        ratios,
-        auto: decisions,
-        workaround_bias,
-        seconds: t0.elapsed().as_secs_f64(),
-    })
+    ratios
 }
 
+/// The radiosity solution of the scene's box room at the grid's sensors (lux).
+fn radiosity_reference(ctx: &Ctx, spec: &SceneSpec, grid: &crate::scene::Grid, bsdf_ref: &[f64], h: f64) -> anyhow::Result<RadiosityRef> {
+    use crate::reference::{self as exact, Daylight, SunSpread};
+    let ((values, _), c) = metrics::measure(|| -> anyhow::Result<(Vec<f64>, ())> {
+        let light = match &spec.sky {
+            SkySpec::Gensky(g) => Daylight::parse(&g.run(ctx.engine)?.text, "gensky")?,
+            SkySpec::Text(_) => return Err(anyhow!("the radiosity reference needs a gensky sky")),
+        };
+        let m = exact::direct::front_matrix(ctx.xml(OutputBasis::Epfl)?)?;
+        let mut em = vec![exact::Emitter::matrix_window(exact::Window::new(&spec.upper.vertices(), [0.0, 0.0, 1.0])?, &m, &light, SunSpread::Column)];
+        let mut windows = vec![spec.upper.clone()];
+        if let Some(l) = &spec.lower {
+            let tn = match l.pane {
+                Pane::Glass { transmittance } => crate::scene::glass_transmissivity(transmittance),
+                _ => return Err(anyhow!("the radiosity reference knows plain glass only in the lower window")),
+            };
+            em.push(exact::Emitter::glass_window(exact::Window::new(&l.vertices(), [0.0, 0.0, 1.0])?, tn, &light));
+            windows.push(l.clone());
+        }
+        let room = exact::radiosity::BoxRoom::from_scene(&spec.room, &windows);
+        let sol = exact::radiosity::solve(&room, &em, h, 1e-3)?;
+        Ok((grid.points().iter().map(|&p| crate::picture::EFFICACY * sol.irradiance(p, grid.normal)).collect(), ()))
+    })?;
+    Ok(RadiosityRef {
+        h,
+        wall_s: c.wall_s,
+        mean_lux: metrics::mean(&values),
+        bsdf_reference_rmse: metrics::rmse_rel(bsdf_ref, &values),
+        bsdf_reference_mean_err: metrics::mean_rel_err(bsdf_ref, &values),
+        values,
+    })
+}
