@@ -19,7 +19,7 @@ use super::geometry::{Frame, V3, cross, dot, sub};
 use super::output::{Emitted, Emitter, Namer, average, bright, cal_text, data_text};
 use std::path::Path;
 use super::options::Colour;
-use super::scene::{fmt_e, write_prim};
+use super::scene::fmt_e;
 use crate::basis::Basis;
 use std::fmt::Write as _;
 
@@ -203,21 +203,7 @@ pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
     } else {
         let _ = write!(text, "\nvoid brightdata {m}.dist\n4 cm_f0 {} {cal_name} cm_idx\n0\n0\n", data[0]);
     }
-    let (kind, alt) = if st.light {
-        ("light", "0".to_string())
-    } else if e.prim.modifier == "void" {
-        ("illum", "0".to_string())
-    } else {
-        ("illum", format!("1 {}", e.prim.modifier))
-    };
-    let _ = write!(
-        text,
-        "\n{m}.dist {kind} {m}\n{alt}\n0\n3 {:.6} {:.6} {:.6}\n",
-        colour[0], colour[1], colour[2]
-    );
-    let mut p = e.prim.clone();
-    p.modifier = m.clone();
-    write_prim(&p, &mut text);
+    super::output::write_emitting_surface(&mut text, e, st.light, &format!("{m}.dist"), &m, colour);
     Some(Emitted { text, files })
 }
 

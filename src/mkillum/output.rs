@@ -251,7 +251,14 @@ pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
         text.push_str(&head);
         format!("{m}.dist")
     };
-    let (kind, alt) = if st.light {
+    write_emitting_surface(&mut text, e, st.light, &modifier, &m, colour);
+    Some(Emitted { text, files })
+}
+
+/// The `light`/`illum` material `m` (modified by the distribution `modifier`, with the
+/// surface's own material as the illum's alternate) and the surface itself made of it.
+pub(super) fn write_emitting_surface(text: &mut String, e: &Emitter, light: bool, modifier: &str, m: &str, colour: [f64; 3]) {
+    let (kind, alt) = if light {
         ("light", "0".to_string())
     } else if e.prim.modifier == "void" {
         ("illum", "0".to_string())
@@ -264,9 +271,8 @@ pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
         colour[0], colour[1], colour[2]
     );
     let mut p = e.prim.clone();
-    p.modifier = m.clone();
-    write_prim(&p, &mut text);
-    Some(Emitted { text, files })
+    p.modifier = m.to_string();
+    write_prim(&p, text);
 }
 
 #[cfg(test)]
