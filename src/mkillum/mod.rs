@@ -253,29 +253,7 @@ impl<'a> Mkillum<'a> {
     }
 
     fn process(&mut self, inputs: &[(String, String)]) -> Result<(), Error> {
-        let run_cmd = |cmd: &str| -> Result<String, String> {
-            let child = std::process::Command::new("sh")
-                .env("PATH", self.engine.search_path())
-                .env("RAYPATH", upstream::raypath(self.engine))
-                .arg("-c")
-                .arg(cmd)
-                .stdin(std::process::Stdio::null())
-                .stdout(std::process::Stdio::piped())
-                .stderr(std::process::Stdio::piped())
-                .spawn()
-                .map_err(|e| format!("cannot run command '{cmd}': {e}"))?;
-            let _guard = crate::interrupt::ChildGuard::new(child.id());
-            let o = child
-                .wait_with_output()
-                .map_err(|e| format!("cannot run command '{cmd}': {e}"))?;
-            if !o.status.success() {
-                return Err(format!(
-                    "command '{cmd}' failed: {}",
-                    String::from_utf8_lossy(&o.stderr).trim()
-                ));
-            }
-            Ok(String::from_utf8_lossy(&o.stdout).into_owned())
-        };
+        let run_cmd = |cmd: &str| sources::run_command(self.engine, cmd);
         let mut items = Vec::new();
         for (name, text) in inputs {
             scene::read(text, name, &run_cmd, &mut items)?;

@@ -576,7 +576,7 @@ fn locate(engine: &Engine, name: &str) -> Option<PathBuf> {
 }
 
 /// Runs a scene `!command` with the engine's programs first on the PATH.
-fn run_command(engine: &Engine, cmd: &str) -> Result<String, String> {
+pub(super) fn run_command(engine: &Engine, cmd: &str) -> Result<String, String> {
     let child = std::process::Command::new("sh")
         .env("PATH", engine.search_path())
         .env("RAYPATH", super::upstream::raypath(engine))
