@@ -86,18 +86,6 @@ fn reciprocity_is_checkbsdfs() {
     assert!(t["reciprocity"]["transmission"]["avg_pct"].as_f64().unwrap() > 10.0);
 }
 
-/// Black room of mkillum_physics: window x 1..3, z 1..2 in y = 0, room on +Y.
-const BOX: &str = "void plastic black 0 0 5 0 0 0 0 0
-black polygon s_low 0 0 12  -8 0 0  10 0 0  10 0 1  -8 0 1
-black polygon s_high 0 0 12  -8 0 2  10 0 2  10 0 3  -8 0 3
-black polygon s_w 0 0 12  -8 0 1  1 0 1  1 0 2  -8 0 2
-black polygon s_e 0 0 12  3 0 1  10 0 1  10 0 2  3 0 2
-black polygon ceil 0 0 12  -8 0 3  10 0 3  10 9 3  -8 9 3
-black polygon north 0 0 12  -8 9 0  10 9 0  10 9 3  -8 9 3
-black polygon west 0 0 12  -8 0 0  -8 9 0  -8 9 3  -8 0 3
-black polygon east 0 0 12  10 0 0  10 9 0  10 9 3  10 0 3
-";
-
 fn sun_dir(alt: f64, az: f64) -> [f64; 3] {
     let (a, z) = (alt.to_radians(), az.to_radians());
     [a.cos() * z.sin(), -a.cos() * z.cos(), a.sin()]
@@ -144,13 +132,13 @@ fn back_only_file_goes_through_reciprocity_like_the_bsdf_material() {
     assert!((front.get(col, col) * front.cols.proj_solid_angle(col) - hi).abs() < 1e-12);
     let sun = format!("void light solar 0 0 3 1e6 1e6 1e6\nsolar source sun 0 0 4 {} {} {} 0.533\n", sd[0], sd[1], sd[2]);
     let win = "#@mkillum i=void c=d d=backonly.xml s=16 l+\nvoid polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n";
-    let out = cm::mkillum_in(d.path(), &[&sun, BOX, win], win, &["-u-", "-ab", "0"]);
+    let out = cm::mkillum_in(d.path(), &[&sun, cm::BOX, win], win, &["-u-", "-ab", "0"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert_eq!(err.matches("only 'Transmission Back'").count(), 1, "said once: {err}");
     std::fs::write(d.path().join("illum.rad"), &out.stdout).unwrap();
     std::fs::write(d.path().join("sun.rad"), &sun).unwrap();
-    std::fs::write(d.path().join("box.rad"), BOX).unwrap();
+    std::fs::write(d.path().join("box.rad"), cm::BOX).unwrap();
     std::fs::write(
         d.path().join("bsdfwin.rad"),
         "void BSDF win_bsdf 6 0 backonly.xml 0 0 1 . 0 0\nwin_bsdf polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n",
@@ -330,26 +318,40 @@ fn tree_to_klems_agrees_with_bsdf2klems() {
     }
 }
 
+/// The uniform sky and the 2 m × 1 m window of the mkillum-against-BSDF-material checks.
+const UNIFORM_SKY: &str = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
+const WINDOW: &str = "polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n";
+
+/// Our mkillum on the window with `xml` in the box under the uniform sky.
+fn mkillum_window(dir: &Path, xml: &str) -> std::process::Output {
+    let win = format!("#@mkillum i=void c=d d={xml} s=32\nvoid {WINDOW}");
+    cm::mkillum_in(dir, &[UNIFORM_SKY, cm::BOX, &win], &win, &["-u-", "-ab", "0"])
+}
+
+/// Irradiance at `pts` with mkillum's output `illum` (finely sampled source, -ab 0) and with
+/// the BSDF material on the window (-ab 2 -ad 4096, no cache), and the two means.
+fn mkillum_and_bsdf_material(dir: &Path, illum: &[u8], xml: &str, pts: &[([f64; 3], [f64; 3])]) -> (Vec<f64>, Vec<f64>, f64, f64) {
+    std::fs::write(dir.join("illum.rad"), illum).unwrap();
+    std::fs::write(dir.join("sky.rad"), UNIFORM_SKY).unwrap();
+    std::fs::write(dir.join("box.rad"), cm::BOX).unwrap();
+    std::fs::write(dir.join("bsdfwin.rad"), format!("void BSDF win_bsdf 6 0 {xml} 0 0 1 . 0 0\nwin_bsdf {WINDOW}")).unwrap();
+    let lit = cm::oconv(dir, &["sky.rad", "box.rad", "illum.rad"], "lit.oct");
+    let mat = cm::oconv(dir, &["sky.rad", "box.rad", "bsdfwin.rad"], "mat.oct");
+    let em = cm::irradiance(dir, &lit, pts, &["-ab", "0", "-ds", "0.02", "-dj", "0"]);
+    let eb = cm::irradiance(dir, &mat, pts, &["-ab", "2", "-ad", "4096", "-as", "0", "-aa", "0", "-lw", "1e-6", "-u-"]);
+    let n = pts.len() as f64;
+    let (mm, mb) = (em.iter().sum::<f64>() / n, eb.iter().sum::<f64>() / n);
+    (em, eb, mm, mb)
+}
+
 #[test]
 fn tensor_tree_through_mkillum_matches_the_bsdf_material() {
     let d = tempfile::tempdir().unwrap();
     make_tree(d.path(), "tree.xml", false, 4);
-    let sky = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
-    let win = "#@mkillum i=void c=d d=tree.xml s=32\nvoid polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n";
-    let out = cm::mkillum_in(d.path(), &[sky, BOX, win], win, &["-u-", "-ab", "0"]);
+    let out = mkillum_window(d.path(), "tree.xml");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(err.contains("tensor tree") && err.contains("from the 'Transmission Back' tree by reciprocity"), "{err}");
-    std::fs::write(d.path().join("illum.rad"), &out.stdout).unwrap();
-    std::fs::write(d.path().join("sky.rad"), sky).unwrap();
-    std::fs::write(d.path().join("box.rad"), BOX).unwrap();
-    std::fs::write(
-        d.path().join("bsdfwin.rad"),
-        "void BSDF win_bsdf 6 0 tree.xml 0 0 1 . 0 0\nwin_bsdf polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n",
-    )
-    .unwrap();
-    let lit = cm::oconv(d.path(), &["sky.rad", "box.rad", "illum.rad"], "lit.oct");
-    let mat = cm::oconv(d.path(), &["sky.rad", "box.rad", "bsdfwin.rad"], "mat.oct");
     let pts: Vec<([f64; 3], [f64; 3])> = vec![
         ([2.0, 1.0, 1.5], [0.0, -1.0, 0.0]),
         ([0.5, 2.5, 0.8], [0.0, 0.0, 1.0]),
@@ -360,9 +362,7 @@ fn tensor_tree_through_mkillum_matches_the_bsdf_material() {
         ([4.0, 1.5, 0.0], [0.0, 0.0, 1.0]),
         ([2.5, 2.5, 2.0], [0.0, -1.0, 0.0]),
     ];
-    let em = cm::irradiance(d.path(), &lit, &pts, &["-ab", "0", "-ds", "0.02", "-dj", "0"]);
-    let eb = cm::irradiance(d.path(), &mat, &pts, &["-ab", "2", "-ad", "4096", "-as", "0", "-aa", "0", "-lw", "1e-6", "-u-"]);
-    let (mm, mb) = (em.iter().sum::<f64>() / 8.0, eb.iter().sum::<f64>() / 8.0);
+    let (em, eb, mm, mb) = mkillum_and_bsdf_material(d.path(), &out.stdout, "tree.xml", &pts);
     eprintln!("tree window, uniform sky: mean irradiance over 8 sensors mkillum {mm:.5}, BSDF material {mb:.5}; per sensor {em:.4?} / {eb:.4?}");
     // 5 %: the BSDF material's spread at -ad 4096 (findings §4: 2.6 % RMS per sensor).
     assert!((mm / mb - 1.0).abs() < 0.05, "mkillum {mm} vs BSDF material {mb}");
@@ -453,7 +453,7 @@ fn cie_x_and_z_blocks_colour_the_output_like_the_bsdf_material() {
     );
     let sky = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
     let win = "#@mkillum i=void c=d d=tint.xml s=16\nvoid polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n";
-    let out = cm::mkillum_in(d.path(), &[sky, BOX, win], win, &["-u-", "-ab", "0"]);
+    let out = cm::mkillum_in(d.path(), &[sky, cm::BOX, win], win, &["-u-", "-ab", "0"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let ours = illum_rgb(&String::from_utf8_lossy(&out.stdout));
     let k = cfsrad::bsdf::colour::xyz_to_rgb();
@@ -461,7 +461,7 @@ fn cie_x_and_z_blocks_colour_the_output_like_the_bsdf_material() {
     // Upstream's BSDF material on the same file: channel ratios at a sensor (same paths for
     // every channel, so the ratios carry no sampling noise).
     std::fs::write(d.path().join("sky.rad"), sky).unwrap();
-    std::fs::write(d.path().join("box.rad"), BOX).unwrap();
+    std::fs::write(d.path().join("box.rad"), cm::BOX).unwrap();
     std::fs::write(
         d.path().join("bsdfwin.rad"),
         "void BSDF win_bsdf 6 0 tint.xml 0 0 1 . 0 0\nwin_bsdf polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n",
@@ -600,20 +600,8 @@ fn klems_from_slat_geometry_front_back_and_mkillum() {
 
     // genBSDF's usual output, back only: mkillum against the BSDF material, uniform sky.
     cb::wrap_bsdf(d.path(), "back", "kf", &[(Direction::TransmissionBack, &back)]);
-    let sky = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
-    let win = "#@mkillum i=void c=d d=back.xml s=32\nvoid polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n";
-    let out = cm::mkillum_in(d.path(), &[sky, BOX, win], win, &["-u-", "-ab", "0"]);
+    let out = mkillum_window(d.path(), "back.xml");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    std::fs::write(d.path().join("illum.rad"), &out.stdout).unwrap();
-    std::fs::write(d.path().join("sky.rad"), sky).unwrap();
-    std::fs::write(d.path().join("box.rad"), BOX).unwrap();
-    std::fs::write(
-        d.path().join("bsdfwin.rad"),
-        "void BSDF win_bsdf 6 0 back.xml 0 0 1 . 0 0\nwin_bsdf polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n",
-    )
-    .unwrap();
-    let lit = cm::oconv(d.path(), &["sky.rad", "box.rad", "illum.rad"], "lit.oct");
-    let mat = cm::oconv(d.path(), &["sky.rad", "box.rad", "bsdfwin.rad"], "mat.oct");
     let pts: Vec<([f64; 3], [f64; 3])> = vec![
         ([2.0, 1.5, 0.0], [0.0, 0.0, 1.0]),
         ([1.0, 2.5, 0.0], [0.0, 0.0, 1.0]),
@@ -624,9 +612,7 @@ fn klems_from_slat_geometry_front_back_and_mkillum() {
         ([0.5, 1.5, 0.5], [0.0, -1.0, 0.0]),
         ([3.5, 2.0, 1.0], [0.0, -1.0, 0.0]),
     ];
-    let em = cm::irradiance(d.path(), &lit, &pts, &["-ab", "0", "-ds", "0.02", "-dj", "0"]);
-    let eb = cm::irradiance(d.path(), &mat, &pts, &["-ab", "2", "-ad", "4096", "-as", "0", "-aa", "0", "-lw", "1e-6", "-u-"]);
-    let (mm, mb) = (em.iter().sum::<f64>() / 8.0, eb.iter().sum::<f64>() / 8.0);
+    let (em, eb, mm, mb) = mkillum_and_bsdf_material(d.path(), &out.stdout, "back.xml", &pts);
     eprintln!("slats back-only, uniform sky: mean irradiance mkillum {mm:.5}, BSDF material {mb:.5}; {em:.4?} / {eb:.4?}");
     assert!((mm / mb - 1.0).abs() < 0.05, "mkillum {mm} vs BSDF material {mb}");
 }
@@ -641,7 +627,7 @@ fn the_bsdf_material_follows_the_back_block_of_a_two_block_file() {
     cb::wrap_bsdf(d.path(), "both", "kf", &[(Direction::TransmissionFront, &front), (Direction::TransmissionBack, &back)]);
     let sky = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
     std::fs::write(d.path().join("sky.rad"), sky).unwrap();
-    std::fs::write(d.path().join("box.rad"), BOX).unwrap();
+    std::fs::write(d.path().join("box.rad"), cm::BOX).unwrap();
     std::fs::write(
         d.path().join("bsdfwin.rad"),
         "void BSDF win_bsdf 6 0 both.xml 0 0 1 . 0 0\nwin_bsdf polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n",
@@ -660,7 +646,7 @@ fn the_bsdf_material_follows_the_back_block_of_a_two_block_file() {
     let mut means = Vec::new();
     for w in ["f", "b"] {
         let win = format!("#@mkillum i=void c=d d=both.xml s=32 w={w}\nvoid polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n");
-        let out = cm::mkillum_in(d.path(), &[sky, BOX, &win], &win, &["-u-", "-ab", "0"]);
+        let out = cm::mkillum_in(d.path(), &[sky, cm::BOX, &win], &win, &["-u-", "-ab", "0"]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         std::fs::write(d.path().join(format!("illum_{w}.rad")), &out.stdout).unwrap();
         let lit = cm::oconv(d.path(), &["sky.rad", "box.rad", &format!("illum_{w}.rad")], "lit.oct");

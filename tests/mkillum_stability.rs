@@ -6,7 +6,8 @@
 #[path = "common/mkillum.rs"]
 mod common;
 
-use cfsrad::basis::{KLEMS_FULL, standard};
+use cfsrad::basis::{Basis, KLEMS_FULL, standard};
+use std::sync::Arc;
 use cfsrad::mkillum::geometry::Frame;
 use common::*;
 use std::path::Path;
@@ -69,18 +70,7 @@ fn suns_on_patch_boundaries_and_corners() {
         (0.0, 0.0),
         (45.0, 90.0 + 7.5),
     ] {
-        let d = tempfile::tempdir().unwrap();
-        write_clear(&d.path().join("clear.xml"), k.clone(), k.clone(), 0.8);
-        let (sun, s) = sun_for(theta, phi, 0.533);
-        let input = format!("#@mkillum i=void c=d d=clear.xml s=8\n{WIN}");
-        let out = mkillum_in(d.path(), &[&sun, &input], &input, &["-u-", "-ab", "0"]);
-        assert!(
-            out.status.success(),
-            "({theta}, {phi}): {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        data_files_are_finite(d.path());
-        let r = exitance_ratio(&String::from_utf8_lossy(&out.stdout), 0.8, s, 0.533);
+        let r = clear_pane_exitance_ratio(&k, theta, phi, "d");
         assert!(
             (r - 1.0).abs() < 0.02,
             "sun at ({theta}, {phi}): exitance / (τ E) = {r}"
@@ -88,21 +78,23 @@ fn suns_on_patch_boundaries_and_corners() {
     }
 }
 
+/// mkillum (`c=colour`, s=8, -u-) on a clear pane (τ = 0.8, basis `k`) lit by a 0.533° sun at
+/// (θ, φ): exitance / (τ E), after checking the run succeeded and its data files are finite.
+fn clear_pane_exitance_ratio(k: &Arc<Basis>, theta: f64, phi: f64, colour: &str) -> f64 {
+    let d = tempfile::tempdir().unwrap();
+    write_clear(&d.path().join("clear.xml"), k.clone(), k.clone(), 0.8);
+    let (sun, s) = sun_for(theta, phi, 0.533);
+    let input = format!("#@mkillum i=void c={colour} d=clear.xml s=8\n{WIN}");
+    let out = mkillum_in(d.path(), &[&sun, &input], &input, &["-u-", "-ab", "0"]);
+    assert!(out.status.success(), "({theta}, {phi}): {}", String::from_utf8_lossy(&out.stderr));
+    data_files_are_finite(d.path());
+    exitance_ratio(&String::from_utf8_lossy(&out.stdout), 0.8, s, 0.533)
+}
+
 #[test]
 fn grazing_sun_and_sun_behind() {
     let k = standard(KLEMS_FULL);
-    let d = tempfile::tempdir().unwrap();
-    write_clear(&d.path().join("clear.xml"), k.clone(), k.clone(), 0.8);
-    let (sun, s) = sun_for(89.0, 200.0, 0.533);
-    let input = format!("#@mkillum i=void c=n d=clear.xml s=8\n{WIN}");
-    let out = mkillum_in(d.path(), &[&sun, &input], &input, &["-u-", "-ab", "0"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    data_files_are_finite(d.path());
-    let r = exitance_ratio(&String::from_utf8_lossy(&out.stdout), 0.8, s, 0.533);
+    let r = clear_pane_exitance_ratio(&k, 89.0, 200.0, "n");
     assert!(
         (r - 1.0).abs() < 0.05,
         "grazing sun: exitance / (τ E) = {r}"
@@ -112,6 +104,7 @@ fn grazing_sun_and_sun_behind() {
     let d = tempfile::tempdir().unwrap();
     write_clear(&d.path().join("clear.xml"), k.clone(), k.clone(), 0.8);
     let sun = "void light solar 0 0 3 1e6 1e6 1e6\nsolar source sun 0 0 4 0 0.7 0.7 0.533\n";
+    let input = format!("#@mkillum i=void c=n d=clear.xml s=8\n{WIN}");
     let out = mkillum_in(d.path(), &[sun, &input], &input, &["-u-", "-ab", "0"]);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);

@@ -132,26 +132,8 @@ fn closed_room_is_light_tight_and_facade_is_cut_around_windows() {
     // The LESO façade with two windows: the façade pieces do not cover the openings.
     let sc = Scene::new()
         .room(room.clone())
-        .window(Window::new(
-            "lower",
-            0.1,
-            3.35,
-            0.8,
-            2.05,
-            Pane::Glass {
-                transmittance: 0.78,
-            },
-        ))
-        .window(Window::new(
-            "upper",
-            0.1,
-            3.35,
-            2.1,
-            2.7,
-            Pane::Glass {
-                transmittance: 0.78,
-            },
-        ));
+        .window(cfsrad::demo::lower_window())
+        .window(cfsrad::demo::upper_window(Pane::Glass { transmittance: cfsrad::demo::GLASS_T }));
     let text = sc.room_text();
     // 3 columns (x cuts 0, 0.1, 3.35, 3.45) x 5 rows (z cuts 0, 0.8, 2.05, 2.1, 2.7, 2.9), less 2 openings
     assert_eq!(text.matches("polygon facade.").count(), 3 * 5 - 2);
@@ -352,17 +334,7 @@ fn cfs_windows_go_through_mkillum_and_report_its_failure() {
     let scene = |xml: &std::path::Path| {
         Scene::new()
             .room(Room::leso())
-            .window(Window::new(
-                "upper",
-                0.1,
-                3.35,
-                2.1,
-                2.7,
-                Pane::Cfs {
-                    xml: xml.to_path_buf(),
-                    settings: MkillumSettings::default(),
-                },
-            ))
+            .window(cfsrad::demo::upper_window(Pane::Cfs { xml: xml.to_path_buf(), settings: MkillumSettings::default() }))
             .sky(sky())
     };
     let opts = BuildOptions {

@@ -188,3 +188,15 @@ pub fn illum_colour(text: &str) -> f64 {
     }
     panic!("no illum or light in:\n{text}")
 }
+
+/// Black walls around the window x 1..3, z 1..2 in the plane y = 0: the window is the only way in.
+pub const BOX: &str = "void plastic black 0 0 5 0 0 0 0 0
+black polygon s_low 0 0 12  -8 0 0  10 0 0  10 0 1  -8 0 1
+black polygon s_high 0 0 12  -8 0 2  10 0 2  10 0 3  -8 0 3
+black polygon s_w 0 0 12  -8 0 1  1 0 1  1 0 2  -8 0 2
+black polygon s_e 0 0 12  3 0 1  10 0 1  10 0 2  3 0 2
+black polygon ceil 0 0 12  -8 0 3  10 0 3  10 9 3  -8 9 3
+black polygon north 0 0 12  -8 9 0  10 9 0  10 9 3  -8 9 3
+black polygon west 0 0 12  -8 0 0  -8 9 0  -8 9 3  -8 0 3
+black polygon east 0 0 12  10 0 0  10 9 0  10 9 3  10 0 3
+";
