@@ -18,3 +18,4 @@ pub mod picture;
 pub mod radiance;
 pub mod reference;
 pub mod scene;
+pub mod wheel;
