@@ -1,9 +1,13 @@
-//! Weather files: EnergyPlus EPW and Radiance/DAYSIM WEA (gendaymtx's input).
+//! Weather files: EnergyPlus EPW, Radiance/DAYSIM WEA (gendaymtx's input) and NREL TMY3 CSV
+//! (`tmy3`; real years fetched from a registry by `fetch`).
 //!
 //! EPW gives longitude and time zone **east positive**; WEA (like every Radiance program)
 //! **west positive**. Internally the site is kept east positive, as EPW has it. EPW's hour h
 //! is the hour ending at h (standard time), so its sky is taken at h − 0.5; a WEA file
 //! already gives that time.
+
+pub mod fetch;
+pub mod tmy3;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -56,12 +60,16 @@ pub struct Weather {
 
 const DAYS: [u32; 12] = [31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31];
 
-/// Reads an `.epw` or `.wea` file (by its extension; anything else is tried as EPW if its
-/// first line starts with `LOCATION`, else as WEA).
+/// Reads an `.epw`, `.wea` or TMY3 `.csv` file (by its extension; anything else is tried as
+/// TMY3 if its second line names the `Date (MM/DD/YYYY)` column, as EPW if its first line
+/// starts with `LOCATION`, else as WEA).
 pub fn read(path: &Path) -> Result<Weather, Error> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
     let text = String::from_utf8_lossy(&bytes);
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if ext == "csv" || (ext != "epw" && ext != "wea" && tmy3::looks_like(&text)) {
+        return tmy3::parse(&text, path);
+    }
     if ext == "epw" || (ext != "wea" && text.trim_start().starts_with("LOCATION")) {
         parse_epw(&text, path)
     } else {

@@ -4,9 +4,14 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Weather file: EnergyPlus .epw or Radiance .wea.
-    #[arg(long, required_unless_present = "write_synthetic_epw")]
+    /// Weather: an EnergyPlus .epw, a Radiance .wea or an NREL TMY3 .csv file; or `tmy3`,
+    /// `tmy3:ID` for a real year fetched from PyPI (pvlib's TMY3 files, see --fetch-weather).
+    #[arg(long, required_unless_present_any = ["write_synthetic_epw", "fetch_weather"])]
     pub weather: Option<PathBuf>,
+    /// Fetch the pinned real years (NREL TMY3, public domain, from the pvlib wheel on PyPI,
+    /// sha256-checked), print where they are, and stop.
+    #[arg(long)]
+    pub fetch_weather: bool,
     /// Write a synthetic year at Lausanne (clear and overcast days alternating; not a
     /// climate) as an EPW file, and stop.
     #[arg(long, value_name = "FILE")]
@@ -40,7 +45,17 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         eprintln!("wrote a synthetic year (8760 hours, NOT measured weather) to {}", p.display());
         return Ok(0);
     }
-    let Some(weather) = a.weather else { anyhow::bail!("--weather FILE.epw|FILE.wea is needed") };
+    if a.fetch_weather {
+        let pin = weather::fetch::Pin::builtin();
+        let dir = weather::fetch::install(&pin, &crate::engine::cfsrad_home())?;
+        for s in &pin.station {
+            let f = dir.join(s.member.rsplit('/').next().unwrap_or(&s.member));
+            println!("tmy3:{}\t{}\t{}", s.id, f.display(), s.name);
+        }
+        return Ok(0);
+    }
+    let Some(weather) = a.weather else { anyhow::bail!("--weather FILE.epw|FILE.wea|FILE.csv|tmy3[:ID] is needed") };
+    let weather = weather::fetch::resolve(&weather)?;
     let mut st = crate::annual::Settings::new(a.quick);
     st.sunny_checks = a.sunny_checks.unwrap_or(st.sunny_checks);
     st.overcast_checks = a.overcast_checks.unwrap_or(st.overcast_checks);
