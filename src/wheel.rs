@@ -117,3 +117,32 @@ pub fn install_dir<E>(
     fs::rename(&staged, &root).map_err(|e| io_err(&root, e))?;
     Ok(root)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn install_dir_all_or_nothing() {
+        let d = tempfile::tempdir().unwrap();
+        let io_err = |_: &Path, e: io::Error| e.to_string();
+        let complete = |r: &Path| r.join("ok").is_file();
+        let e = install_dir(d.path(), "x", complete, io_err, |stage| {
+            fs::write(stage.join("half"), "1").unwrap();
+            Err("failed".to_string())
+        });
+        assert_eq!(e.unwrap_err(), "failed");
+        let left: Vec<_> = fs::read_dir(d.path()).unwrap().flatten().map(|e| e.file_name()).collect();
+        assert_eq!(left, vec![std::ffi::OsString::from(".lock")], "nothing but the lock");
+        let root = install_dir(d.path(), "x", complete, io_err, |stage| fs::write(stage.join("ok"), "1").map_err(|e| e.to_string())).unwrap();
+        assert!(root.join("ok").is_file());
+        // Complete: not filled again.
+        install_dir(d.path(), "x", complete, io_err, |_| Err("filled twice".to_string())).unwrap();
+    }
+
+    #[test]
+    fn sha256_of_known_text() {
+        // sha256("abc"), FIPS 180-2 appendix B.1.
+        assert_eq!(sha256_hex(&b"abc"[..]).unwrap(), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+    }
+}
