@@ -1,0 +1,241 @@
+//! A scene built into files and an octree: gensky, our mkillum for each CFS window, oconv.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use super::{Error, Pane, Scene, Window, io_err};
+use crate::engine::Engine;
+use crate::radiance::gensky::Sky;
+use crate::radiance::{self, RenderOptions};
+
+/// Where our `mkillum` binary is, and what rtrace options it gets.
+#[derive(Debug, Clone, Default)]
+pub struct BuildOptions {
+    /// The mkillum program; None = [`find_mkillum`].
+    pub mkillum: Option<PathBuf>,
+    /// rtrace options passed to mkillum.
+    pub mkillum_options: RenderOptions,
+}
+
+/// Looks for this crate's `mkillum` binary: `$CFSRAD_MKILLUM`, then next to the running
+/// executable (or one directory up, for test binaries in `target/*/deps/`).
+pub fn find_mkillum() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("CFSRAD_MKILLUM") {
+        return Some(PathBuf::from(p));
+    }
+    let exe = std::env::current_exe().ok()?;
+    let name = format!("mkillum{}", std::env::consts::EXE_SUFFIX);
+    let dir = exe.parent()?;
+    [dir.join(&name), dir.parent()?.join(&name)]
+        .into_iter()
+        .find(|p| p.is_file())
+}
+
+/// A scene turned into files and an octree.
+#[derive(Debug, Clone)]
+pub struct Built {
+    pub dir: PathBuf,
+    pub octree: PathBuf,
+    pub sky: Option<Sky>,
+    /// Directories rpict/rtrace must search (mkillum's data files).
+    pub search: Vec<PathBuf>,
+    /// How long each step took: ("oconv", ..), ("mkillum upper", ..).
+    pub timings: Vec<(String, Duration)>,
+    /// mkillum's standard error, per CFS window.
+    pub mkillum_log: Vec<(String, String)>,
+}
+
+impl Scene {
+    /// Writes the scene files into `dir`, runs gensky, mkillum (for CFS windows) and oconv.
+    pub fn build(&self, engine: &Engine, dir: &Path, opts: &BuildOptions) -> Result<Built, Error> {
+        self.check()?;
+        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let dir = dir.canonicalize().map_err(io_err(dir))?;
+        let mut timings = Vec::new();
+        let mut files: Vec<PathBuf> = Vec::new();
+        let write = |name: &str, text: &str| -> Result<PathBuf, Error> {
+            let p = dir.join(name);
+            crate::fsutil::write_bytes_atomic(&p, text.as_bytes()).map_err(io_err(&p))?;
+            Ok(p)
+        };
+        let sky = match &self.sky {
+            Some(g) => {
+                let t = Instant::now();
+                let sky = g.run(engine)?;
+                files.push(write(
+                    "sky.rad",
+                    &Scene::sky_text_with(&sky, !self.sun_only),
+                )?);
+                timings.push(("gensky".to_string(), t.elapsed()));
+                Some(sky)
+            }
+            None => None,
+        };
+        if self.room.is_some() {
+            files.push(write("room.rad", &self.room_text())?);
+        }
+        let g = self.glazing_text();
+        if !g.is_empty() {
+            files.push(write("glazing.rad", &g)?);
+        }
+        for (stem, text) in &self.texts {
+            files.push(write(&format!("{stem}.rad"), text)?);
+        }
+        let cfs: Vec<&Window> = self
+            .windows
+            .iter()
+            .filter(|w| matches!(w.pane, Pane::Cfs { .. }))
+            .collect();
+        let t = Instant::now();
+        let base = dir.join(if cfs.is_empty() {
+            "scene.oct"
+        } else {
+            "base.oct"
+        });
+        oconv(engine, &dir, &files, &[], &base)?;
+        timings.push(("oconv".to_string(), t.elapsed()));
+        let mut search = Vec::new();
+        let mut mkillum_log = Vec::new();
+        if cfs.is_empty() {
+            return Ok(Built {
+                dir,
+                octree: base,
+                sky,
+                search,
+                timings,
+                mkillum_log,
+            });
+        }
+        let prog = opts
+            .mkillum
+            .clone()
+            .or_else(find_mkillum)
+            .ok_or_else(|| Error::Mkillum {
+                window: cfs[0].name.clone(),
+                what: "cannot find cfsrad's mkillum program (set CFSRAD_MKILLUM)".into(),
+            })?;
+        for w in cfs {
+            let Pane::Cfs { xml, settings } = &w.pane else {
+                unreachable!()
+            };
+            let xml_abs = xml.canonicalize().map_err(io_err(xml))?;
+            let t = Instant::now();
+            let input = write(
+                &format!("{}_cfs.rad", w.name),
+                &Scene::cfs_text(w, &xml_abs, settings),
+            )?;
+            // A fresh directory per window: mkillum never overwrites its data files.
+            let wdir = dir.join(format!("mkillum_{}", w.name));
+            if wdir.exists() {
+                std::fs::remove_dir_all(&wdir).map_err(io_err(&wdir))?;
+            }
+            std::fs::create_dir_all(&wdir).map_err(io_err(&wdir))?;
+            let (out, log) =
+                run_mkillum(engine, &prog, &opts.mkillum_options, &base, &input, &wdir).map_err(
+                    |what| Error::Mkillum {
+                        window: w.name.clone(),
+                        what,
+                    },
+                )?;
+            let illum = write(&format!("{}_illum.rad", w.name), &out)?;
+            // oconv warns about a file with no objects, which the scene treats as an error.
+            if !out.starts_with(NO_LIGHT) {
+                files.push(illum);
+            }
+            mkillum_log.push((w.name.clone(), log));
+            search.push(wdir);
+            timings.push((format!("mkillum {}", w.name), t.elapsed()));
+        }
+        let t = Instant::now();
+        let octree = dir.join("scene.oct");
+        oconv(engine, &dir, &files, &search, &octree)?;
+        timings.push(("oconv with mkillum output".to_string(), t.elapsed()));
+        Ok(Built {
+            dir,
+            octree,
+            sky,
+            search,
+            timings,
+            mkillum_log,
+        })
+    }
+}
+
+/// What a window's illum file says when mkillum wrote nothing for it.
+const NO_LIGHT: &str = "# mkillum wrote nothing: no light reached this window";
+
+/// `oconv -f files... > out`, run in `dir`, with the engine on PATH and `search` on RAYPATH.
+fn oconv(
+    engine: &Engine,
+    dir: &Path,
+    files: &[PathBuf],
+    search: &[PathBuf],
+    out: &Path,
+) -> Result<(), Error> {
+    let extra: Vec<&Path> = search.iter().map(PathBuf::as_path).collect();
+    let mut c = engine.command_with("oconv", &extra);
+    c.current_dir(dir)
+        .arg("-f")
+        .args(files);
+    let o = c.output().map_err(|source| radiance::Error::Spawn {
+        program: "oconv".into(),
+        source,
+    })?;
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    if !o.status.success() {
+        let args: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+        return Err(radiance::Error::Failed {
+            program: "oconv".into(),
+            args: format!("-f {}", args.join(" ")),
+            status: o.status.to_string(),
+            stderr,
+        }
+        .into());
+    }
+    // A `!command` that fails does not fail oconv; its complaint on stderr is the only trace.
+    if !stderr.trim().is_empty() {
+        return Err(Error::Invalid(format!("oconv: {}", stderr.trim())));
+    }
+    crate::fsutil::write_bytes_atomic(out, &o.stdout).map_err(io_err(out))
+}
+
+/// Runs our mkillum like upstream's: `mkillum [rtrace options] octree < input > output`.
+fn run_mkillum(
+    engine: &Engine,
+    prog: &Path,
+    ro: &RenderOptions,
+    octree: &Path,
+    input: &Path,
+    cwd: &Path,
+) -> Result<(String, String), String> {
+    let mut c = std::process::Command::new(prog);
+    c.env("RAYPATH", engine.raypath(&[]));
+    c.args(ro.to_args()).arg(octree).current_dir(cwd);
+    let f = std::fs::File::open(input).map_err(|e| format!("{}: {e}", input.display()))?;
+    c.stdin(f)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    let child = c
+        .spawn()
+        .map_err(|e| format!("cannot run {}: {e}", prog.display()))?;
+    let _guard = crate::interrupt::ChildGuard::new(child.id());
+    let out = child
+        .wait_with_output()
+        .map_err(|e| format!("cannot run {}: {e}", prog.display()))?;
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    if !out.status.success() {
+        return Err(format!(
+            "{} exited with {}: {}",
+            prog.display(),
+            out.status,
+            stderr.trim()
+        ));
+    }
+    let text = String::from_utf8(out.stdout).map_err(|_| "its output is not text".to_string())?;
+    // No light reached the window (a sun behind the façade, below the horizon): mkillum rightly
+    // drops it and writes only comments; the scene is the room without that window's light.
+    if text.lines().all(|l| l.trim().is_empty() || l.trim_start().starts_with('#')) {
+        return Ok((format!("{NO_LIGHT}\n{text}"), stderr));
+    }
+    Ok((text, stderr))
+}
