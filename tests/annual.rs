@@ -83,6 +83,7 @@ fn few_days_contract_and_physics() {
         mf: 1,
         spacing: 1.0,
         ab: 3,
+        v_ab: 4,
         ad: 1024,
         d_rays: 64,
         sunny_checks: 1,

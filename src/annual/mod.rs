@@ -58,8 +58,14 @@ pub struct Settings {
     pub mf: u32,
     /// Work-plane sensor spacing (m).
     pub spacing: f64,
-    /// rcontrib from the sensors.
+    /// rcontrib from the sensors: the sky seen through the plain glazing (a glow in the
+    /// truth too) at `-ab ab`.
     pub ab: u32,
+    /// The same for light the truth has as a `light` source (the CFS's mkillum output, the
+    /// sun): V and the plain glazing's sun coefficients. A glow receiver must be hit by an
+    /// ambient ray, so `-ab v_ab` holds v_ab − 1 room reflections: v_ab = truth_ab + 1
+    /// matches the truth's reflection count (docs/annual.md, "bounce count").
+    pub v_ab: u32,
     pub ad: u32,
     /// Rays per incident patch for D.
     pub d_rays: usize,
@@ -75,9 +81,9 @@ pub struct Settings {
 impl Settings {
     pub fn new(quick: bool) -> Settings {
         if quick {
-            Settings { mf: 1, spacing: 0.5, ab: 3, ad: 2048, d_rays: 200, sunny_checks: 3, overcast_checks: 1, truth_samples: 1000, truth_ab: 3, truth_ad: 1024 }
+            Settings { mf: 1, spacing: 0.5, ab: 3, v_ab: 4, ad: 2048, d_rays: 200, sunny_checks: 3, overcast_checks: 1, truth_samples: 1000, truth_ab: 3, truth_ad: 1024 }
         } else {
-            Settings { mf: 2, spacing: 0.35, ab: 4, ad: 8192, d_rays: 1000, sunny_checks: 12, overcast_checks: 2, truth_samples: 4000, truth_ab: 4, truth_ad: 4096 }
+            Settings { mf: 2, spacing: 0.35, ab: 4, v_ab: 5, ad: 8192, d_rays: 1000, sunny_checks: 12, overcast_checks: 2, truth_samples: 4000, truth_ab: 4, truth_ad: 4096 }
         }
     }
 }
@@ -223,6 +229,10 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
     // The plain glazing's coefficients (and V for cfsrad) in one rcontrib run, and the
     // direct-only versions (-ab 1: what the sensor sees) for ASE.
     let sm = dc::sensor_matrices(engine, &oct, &work, &sensors, &t.rows, st.mf, st.ab, st.ad)?;
+    // V and the sun's plain-glazing coefficients one bounce deeper (the truth has both as
+    // `light` sources: one more room reflection at the same -ab).
+    let smv = if st.v_ab == st.ab { None } else { Some(dc::sensor_matrices(engine, &oct, &work, &sensors, &t.rows, st.mf, st.v_ab, st.ad)?) };
+    let smv = smv.as_ref().unwrap_or(&sm);
     let smd = dc::sensor_matrices(engine, &oct, &work, &sensors, &t.rows, st.mf, 1, st.ad)?;
     let sky_s_m = to_mat(np, nh, &sky_s.values);
     let sky_d_m = to_mat(np, nh, &sky_d.values);
@@ -244,9 +254,9 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
             k += 1;
         }
     }
-    let c_indirect = Mat { rows: ns, cols: np, v: sm.sky.v.iter().zip(&smd.sky.v).map(|(a, b)| (a - b).max(0.0)).collect() };
+    let c_indirect = Mat { rows: ns, cols: np, v: smv.sky.v.iter().zip(&smd.sky.v).map(|(a, b)| (a - b).max(0.0)).collect() };
     // Plain glazing per method: smeared sun (three-phase), exact direct sun (the others).
-    let plain_smeared = timestep::product(&sm.sky, &add(&sky_s_m, &sky_d_m));
+    let plain_smeared = add(&timestep::product(&sm.sky, &sky_s_m), &timestep::product(&smv.sky, &sky_d_m));
     let plain_exact = add(&add(&timestep::product(&sm.sky, &sky_s_m), &timestep::product(&c_indirect, &sky_d_m)), &plain_sun);
     let plain_direct_smeared = timestep::product(&smd.sky, &sky_d_m);
     let kl = crate::basis::standard(crate::basis::KLEMS_FULL);
@@ -264,7 +274,7 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         let c = Clock::start();
         let d = dc::incident_matrix(engine, &oct, &work, office.cfs_rect(), &t.cols, st.mf, st.d_rays, 7)?;
         let tm = t_mat(t);
-        let vt = timestep::product(&sm.v, &tm);
+        let vt = timestep::product(&smv.v, &tm);
         vt_ours = Some(vt.clone());
         let vtd = timestep::product(&vt, &d);
         d_ours = d.clone();
@@ -294,7 +304,7 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         let c = Clock::start();
         let klems_xml = tp_dir.join("cfs_klems_full.xml");
         let tk = threephase::klems_file(t, &klems_xml, &cfs.file)?;
-        let (v, d) = threephase::matrices(engine, &tp_dir, &room_rad, &office.upper.vertices(), &sensors, st.mf, st.ab, st.ad, st.d_rays as u32 * 20)?;
+        let (v, d) = threephase::matrices(engine, &tp_dir, &room_rad, &office.upper.vertices(), &sensors, st.mf, st.v_ab, st.ad, st.d_rays as u32 * 20)?;
         let full = add(&sky_s_m, &sky_d_m);
         let cfs_part = threephase::dctimestep(engine, &tp_dir, &v, &klems_xml, &d, &full)?;
         let mut e = add(&cfs_part, &plain_smeared);
@@ -341,8 +351,8 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         write(&room2, &off2.room_text())?;
         let oct2 = work.join("cfs_only.oct");
         crate::radiance::oconv::Oconv::new().input(&room2).input(work.join("dc.rad")).cwd(&work).build(engine, &oct2)?;
-        let v2 = dc::sensor_matrices(engine, &oct2, &work, &sensors, &t.rows, st.mf, st.ab, st.ad)?.v;
-        let v2k = dc::sensor_matrices(engine, &oct2, &work, &sensors, &kl, st.mf, st.ab, st.ad)?.v;
+        let v2 = dc::sensor_matrices(engine, &oct2, &work, &sensors, &t.rows, st.mf, st.v_ab, st.ad)?.v;
+        let v2k = dc::sensor_matrices(engine, &oct2, &work, &sensors, &kl, st.mf, st.v_ab, st.ad)?.v;
         let pick = |m: &Mat| {
             let mut o = Mat::zeros(m.rows, checks.len());
             for (c, &h) in checks.iter().enumerate() {

@@ -26,6 +26,16 @@ pub struct Args {
     /// Number of overcast check hours (default 2, --quick 1).
     #[arg(long)]
     pub overcast_checks: Option<usize>,
+    /// Ambient bounces for the sky through the plain glazing (studies; default 4, --quick 3).
+    #[arg(long)]
+    pub ab: Option<u32>,
+    /// Ambient bounces for V, the CFS window's view matrix (default: ab + 1, which holds as
+    /// many room reflections as the truth at ab).
+    #[arg(long)]
+    pub v_ab: Option<u32>,
+    /// Ambient bounces of the check hours' truth (default 4, --quick 3).
+    #[arg(long)]
+    pub truth_ab: Option<u32>,
     /// Output directory.
     #[arg(long, default_value = "annual-out")]
     pub out: PathBuf,
@@ -44,6 +54,9 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let mut st = crate::annual::Settings::new(a.quick);
     st.sunny_checks = a.sunny_checks.unwrap_or(st.sunny_checks);
     st.overcast_checks = a.overcast_checks.unwrap_or(st.overcast_checks);
+    st.ab = a.ab.unwrap_or(st.ab);
+    st.truth_ab = a.truth_ab.unwrap_or(st.truth_ab);
+    st.v_ab = a.v_ab.unwrap_or(st.ab + 1);
     let v = crate::annual::run(&crate::annual::Options { weather, xml: a.xml, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: Some(st) })?;
     for m in crate::annual::METHODS {
         let r = &v["methods"][m];
