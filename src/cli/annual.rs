@@ -26,14 +26,14 @@ pub struct Args {
     /// Number of overcast check hours (default 2, --quick 1).
     #[arg(long)]
     pub overcast_checks: Option<usize>,
-    /// Ambient bounces for the sky through the plain glazing (studies; default 4, --quick 3).
+    /// Ambient bounces for the sky through the plain glazing (studies; default 6).
     #[arg(long)]
     pub ab: Option<u32>,
     /// Ambient bounces for V, the CFS window's view matrix (default: ab + 1, which holds as
     /// many room reflections as the truth at ab).
     #[arg(long)]
     pub v_ab: Option<u32>,
-    /// Ambient bounces of the check hours' truth (default 4, --quick 3).
+    /// Ambient bounces of the check hours' truth (default 6).
     #[arg(long)]
     pub truth_ab: Option<u32>,
     /// Output directory.
