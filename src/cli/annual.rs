@@ -33,6 +33,10 @@ pub struct Args {
     /// many room reflections as the truth at ab).
     #[arg(long)]
     pub v_ab: Option<u32>,
+    /// Ambient divisions of the sensor runs (V and the plain glazing's coefficients;
+    /// default 8192, --quick 2048).
+    #[arg(long)]
+    pub ad: Option<u32>,
     /// Ambient bounces of the check hours' truth (default 6).
     #[arg(long)]
     pub truth_ab: Option<u32>,
@@ -55,6 +59,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     st.sunny_checks = a.sunny_checks.unwrap_or(st.sunny_checks);
     st.overcast_checks = a.overcast_checks.unwrap_or(st.overcast_checks);
     st.ab = a.ab.unwrap_or(st.ab);
+    st.ad = a.ad.unwrap_or(st.ad);
     st.truth_ab = a.truth_ab.unwrap_or(st.truth_ab);
     st.v_ab = a.v_ab.unwrap_or(st.ab + 1);
     let v = crate::annual::run(&crate::annual::Options { weather, xml: a.xml, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: Some(st) })?;
