@@ -82,9 +82,11 @@ impl Settings {
     /// Bounces: the truth at -ab 6 is within 0.7–1.6 % of -ab 5 on the CFS alone (the
     /// series of room reflections, ρ up to 0.8, has converged); V one deeper (see `v_ab`).
     /// Cost is nearly flat in -ab here (rcontrib's and rtrace's -lw ends the weak paths).
+    /// V at -ad 8192 even for --quick: at 2048 its noise alone gave 6–7 % RMS on the sunny
+    /// check hours (1.7–2.7 % at 8192, docs/annual.md), for 17 s more CPU.
     pub fn new(quick: bool) -> Settings {
         if quick {
-            Settings { mf: 1, spacing: 0.5, ab: 6, v_ab: 7, ad: 2048, d_rays: 200, sunny_checks: 3, overcast_checks: 1, truth_samples: 1000, truth_ab: 6, truth_ad: 1024 }
+            Settings { mf: 1, spacing: 0.5, ab: 6, v_ab: 7, ad: 8192, d_rays: 200, sunny_checks: 3, overcast_checks: 1, truth_samples: 1000, truth_ab: 6, truth_ad: 1024 }
         } else {
             Settings { mf: 2, spacing: 0.35, ab: 6, v_ab: 7, ad: 8192, d_rays: 1000, sunny_checks: 12, overcast_checks: 2, truth_samples: 4000, truth_ab: 6, truth_ad: 4096 }
         }

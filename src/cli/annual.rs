@@ -34,7 +34,7 @@ pub struct Args {
     #[arg(long)]
     pub v_ab: Option<u32>,
     /// Ambient divisions of the sensor runs (V and the plain glazing's coefficients;
-    /// default 8192, --quick 2048).
+    /// default 8192).
     #[arg(long)]
     pub ad: Option<u32>,
     /// Ambient bounces of the check hours' truth (default 6).
