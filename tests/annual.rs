@@ -253,3 +253,54 @@ fn sun_columns_keep_the_suns_irradiance() {
         }
     }
 }
+
+/// The bounce count behind `v_ab = ab + 1`: a `light` emitter (the truth's CFS) gets a direct
+/// calculation at every ambient hit, a glow receiver (V's window) must be hit by an ambient
+/// ray. In a closed grey box (ρ = 0.6) the glow at `-ab N + 1` gives what the light gives at
+/// `-ab N`, and the glow at `-ab N` misses one order of reflection.
+#[test]
+fn glow_receiver_needs_one_more_bounce_than_a_light_source() {
+    let engine = cfsrad::engine::Engine::ensure().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let room = "void plastic grey\n0\n0\n5 0.6 0.6 0.6 0 0\n\n\
+        !genbox grey box 3 3 3 -i\n";
+    let emitter = |mat: &str| {
+        format!("{mat}\n\nemit polygon win\n0\n0\n12\n 0.001 1 1\n 0.001 2 1\n 0.001 2 2\n 0.001 1 2\n")
+    };
+    let oct = |name: &str, text: &str| {
+        let rad = d.path().join(format!("{name}.rad"));
+        std::fs::write(&rad, format!("{room}\n{text}")).unwrap();
+        let o = engine.command("oconv").arg(&rad).current_dir(d.path()).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let p = d.path().join(format!("{name}.oct"));
+        std::fs::write(&p, o.stdout).unwrap();
+        p
+    };
+    let light = oct("light", &emitter("void light emit\n0\n0\n3 1 1 1"));
+    let glow = oct("glow", &emitter("void glow emit\n0\n0\n4 1 1 1 0"));
+    let sensors: String = (0..5).map(|k| format!("{} 1.5 0.8 0 0 1\n", 0.5 + 0.5 * k as f64)).collect();
+    let run = |prog: &str, args: &[&str], oct: &Path| -> f64 {
+        use std::io::Write;
+        let mut c = engine.command(prog);
+        c.args(args).arg(oct).current_dir(d.path());
+        c.stdin(std::process::Stdio::piped()).stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped());
+        let mut ch = c.spawn().unwrap();
+        ch.stdin.take().unwrap().write_all(sensors.as_bytes()).unwrap();
+        let o = ch.wait_with_output().unwrap();
+        assert!(o.status.success(), "{prog}: {}", String::from_utf8_lossy(&o.stderr));
+        let v: Vec<f64> = String::from_utf8_lossy(&o.stdout).split_whitespace().map(|x| x.parse().unwrap()).collect();
+        assert_eq!(v.len(), 15, "{prog}");
+        v.chunks(3).map(|c| c[1]).sum::<f64>() / 5.0
+    };
+    let truth = |ab: &str| run("rtrace", &["-h", "-I+", "-u-", "-aa", "0", "-ab", ab, "-ad", "4096", "-lw", "1e-5", "-ds", "0.05", "-faa"], &light);
+    let v = |ab: &str| run("rcontrib", &["-h", "-I+", "-u-", "-ab", ab, "-ad", "4096", "-lw", "1e-5", "-faa", "-m", "emit"], &glow);
+    let (t1, g1, g2) = (truth("1"), v("1"), v("2"));
+    eprintln!("light -ab 1: {t1:.5}; glow -ab 1: {g1:.5}, -ab 2: {g2:.5}");
+    assert!((g2 / t1 - 1.0).abs() < TOL_BOUNCE, "glow at -ab 2 {g2} against light at -ab 1 {t1}");
+    assert!(g1 / t1 < 1.0 - 3.0 * TOL_BOUNCE, "glow at -ab 1 {g1} should miss a reflection of light at -ab 1 {t1}");
+}
+
+/// Glow at -ab 2 ÷ light at -ab 1 for six rows of 5 sensors (y = 1.1 … 2.1): 0.984, 0.993,
+/// 1.010, 1.021, 1.008, 1.007: mean +0.4 %, σ 1.2 %; allowed 3σ. (The glow at -ab 1 is at
+/// 0.84, an order of reflection below.)
+const TOL_BOUNCE: f64 = 0.04;
