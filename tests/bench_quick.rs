@@ -34,7 +34,7 @@ fn tiny_study_is_complete_and_auto_meets_its_target() {
     let rows = rows.as_array().expect("an array");
     let office = &s.scenes[0];
     let cfg = Config::tiny();
-    let expected = cfg.bsdf_ads.len() + cfg.mk_methods.len() * cfg.mk_ladder.len() + cfg.workaround_ladder.len() + cfg.targets.len();
+    let expected = cfg.bsdf_ads.len() + (cfg.mk_methods.len() + cfg.mk_rc.len()) * cfg.mk_ladder.len() + cfg.workaround_ladder.len() + cfg.targets.len();
     assert_eq!(rows.len(), expected, "{rows:?}");
     for r in rows {
         for k in ["wall_s", "cpu_s", "rmse_rel", "mean_rel_err", "mean_lux"] {
@@ -112,7 +112,8 @@ fn tiny_direct_part_is_judged_against_the_exact_answer() {
     assert_eq!(s.scenes.len(), cfg.direct_skies.len());
     let rows: Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
     let rows = rows.as_array().expect("an array");
-    let per_sky = cfg.direct_ads.len() + cfg.direct_bases.len() * cfg.direct_s.len() + cfg.direct_workaround.len();
+    // mkillum in both output forms (r=p, r=c)
+    let per_sky = cfg.direct_ads.len() + 2 * cfg.direct_bases.len() * cfg.direct_s.len() + cfg.direct_workaround.len();
     assert_eq!(rows.len(), per_sky * cfg.direct_skies.len(), "{rows:?}");
     for r in rows {
         assert_eq!(r["reference"], "exact", "{r}");

@@ -60,6 +60,10 @@ pub struct Config {
     /// mkillum variants run on the office: (basis, x=i).
     #[serde(serialize_with = "ser_methods")]
     pub mk_methods: Vec<(OutputBasis, bool)>,
+    /// mkillum with the cell-mean output (`r=c`) on the office and the simple scene, per
+    /// basis (the mk_ladder).
+    #[serde(serialize_with = "ser_bases")]
+    pub mk_rc: Vec<OutputBasis>,
     /// Picture width (0: no pictures), reference -ad, and which ladder step gets a picture.
     pub render_x: u32,
     /// Ambient bounces of the pictures (mkillum scenes; the BSDF material one more).
@@ -84,6 +88,9 @@ pub struct Config {
     pub direct_bases: Vec<OutputBasis>,
     pub direct_workaround: Vec<u32>,
     pub direct_tol: f64,
+    /// The direct part's work plane as a grid of this spacing (m) instead of six sensors on
+    /// the axis (`--direct-grid`): a realistic sensor count.
+    pub direct_grid: Option<f64>,
     /// Cell size (m) of the office's and simple scene's radiosity reference; None: none
     /// (38 s in a release build at 0.25 m, too long for the debug test suite).
     pub radiosity_h: Option<f64>,
@@ -95,7 +102,7 @@ fn ser_bases<S: serde::Serializer>(v: &[OutputBasis], s: S) -> Result<S::Ok, S::
 }
 
 fn ser_methods<S: serde::Serializer>(v: &[(OutputBasis, bool)], s: S) -> Result<S::Ok, S::Error> {
-    let names: Vec<String> = v.iter().map(|&(b, i)| Method::Mkillum { basis: b, interp: i }.key()).collect();
+    let names: Vec<String> = v.iter().map(|&(b, i)| Method::Mkillum { basis: b, interp: i, cell_mean: false }.key()).collect();
     names.serialize(s)
 }
 
@@ -114,6 +121,7 @@ impl Config {
                 (OutputBasis::KlemsFull, false),
                 (OutputBasis::KlemsFull, true),
             ],
+            mk_rc: vec![OutputBasis::Epfl],
             render_x: 48,
             render_ab: 4,
             render_ref_ad: 1024,
@@ -128,6 +136,7 @@ impl Config {
             direct_bases: vec![OutputBasis::Epfl, OutputBasis::Tregenza, OutputBasis::KlemsFull],
             direct_workaround: vec![16, 64],
             direct_tol: 1e-4,
+            direct_grid: None,
             radiosity_h: Some(0.25),
         }
     }
@@ -148,6 +157,7 @@ impl Config {
                 (OutputBasis::KlemsFull, false),
                 (OutputBasis::KlemsFull, true),
             ],
+            mk_rc: vec![OutputBasis::Epfl, OutputBasis::KlemsFull],
             render_x: 96,
             render_ab: 4,
             render_ref_ad: 2048,
@@ -167,6 +177,7 @@ impl Config {
             direct_bases: vec![OutputBasis::Epfl, OutputBasis::Tregenza, OutputBasis::KlemsFull],
             direct_workaround: vec![16, 64, 256],
             direct_tol: 1e-4,
+            direct_grid: None,
             radiosity_h: Some(0.25),
         }
     }
@@ -182,6 +193,7 @@ impl Config {
             mk_ladder: vec![(64, 128), (256, 512)],
             workaround_ladder: vec![(16, 128)],
             mk_methods: vec![(OutputBasis::KlemsFull, false)],
+            mk_rc: vec![OutputBasis::KlemsFull],
             render_x: 24,
             render_ab: 1,
             render_ref_ad: 256,
@@ -196,6 +208,7 @@ impl Config {
             direct_bases: vec![OutputBasis::KlemsFull, OutputBasis::Epfl],
             direct_workaround: Vec::new(),
             direct_tol: 1e-3,
+            direct_grid: None,
             radiosity_h: None,
         }
     }

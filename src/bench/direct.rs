@@ -34,6 +34,18 @@ pub fn sensors() -> Vec<Sensor> {
     s
 }
 
+/// The sensors of a run: [`sensors`], or with `grid` = Some(h) a realistic set (the work
+/// plane at 0.8 m on an h-spaced grid, h/2 from the walls, in place of the six on the axis,
+/// plus the facing and ceiling sensors), where the fixed costs of a run weigh less.
+pub fn sensor_set(grid: Option<f64>) -> Vec<Sensor> {
+    let Some(h) = grid else { return sensors() };
+    let room = Room { ceiling: 0.0, walls: 0.0, floor: 0.0, ..Room::leso() };
+    let g = crate::scene::Grid::work_plane(&room, 0.8, h, 0.5 * h);
+    let mut s: Vec<Sensor> = g.points().into_iter().map(|p| Sensor { group: "workplane", p, n: g.normal }).collect();
+    s.extend(sensors().into_iter().filter(|x| x.group != "workplane"));
+    s
+}
+
 /// Radiance (W/sr/m²) of the uniform sky: 10, i.e. 1 790 cd/m² over every exterior direction.
 pub const UNIFORM_L: f64 = 10.0;
 
@@ -116,9 +128,12 @@ pub fn sensor_lux(engine: &Engine, built: &crate::scene::Built, sensors: &[Senso
 /// The methods and their ladders for the direct part.
 pub fn methods(cfg: &Config) -> Vec<(Method, Vec<Setting>)> {
     let mut m: Vec<(Method, Vec<Setting>)> = vec![(Method::BsdfMaterial, cfg.direct_ads.iter().map(|&ad| Setting { samples: None, ad }).collect())];
-    for &b in &cfg.direct_bases {
-        // mkillum's output is a light source: -ab 0, -ad does not matter (recorded as 0).
-        m.push((Method::Mkillum { basis: b, interp: false }, cfg.direct_s.iter().map(|&s| Setting { samples: Some(s), ad: 0 }).collect()));
+    // Each basis in both output forms (plain polygon r=p, cell-mean r=c).
+    for cell_mean in [false, true] {
+        for &b in &cfg.direct_bases {
+            // mkillum's output is a light source: -ab 0, -ad does not matter (recorded as 0).
+            m.push((Method::Mkillum { basis: b, interp: false, cell_mean }, cfg.direct_s.iter().map(|&s| Setting { samples: Some(s), ad: 0 }).collect()));
+        }
     }
     if !cfg.direct_workaround.is_empty() {
         m.push((Method::Workaround { directions: 145 }, cfg.direct_workaround.iter().map(|&s| Setting { samples: Some(s), ad: 0 }).collect()));
@@ -134,7 +149,7 @@ pub fn steps(cfg: &Config) -> usize {
 /// Runs the part: one [`SceneResult`] per sky.
 pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyhow::Result<Vec<SceneResult>> {
     let engine = ctx.engine;
-    let sensors = sensors();
+    let sensors = sensor_set(cfg.direct_grid);
     let mut out = Vec::new();
     for sky_key in &cfg.direct_skies {
         let t0 = Instant::now();
@@ -200,6 +215,7 @@ pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyh
                     ab,
                     ad: st.ad,
                     interp: false,
+                    output: method.output().map(str::to_string),
                     prepare_wall_s: prep.cost.wall_s,
                     prepare_cpu_s: prep.cost.cpu_s,
                     grid_wall_s: gc.wall_s,

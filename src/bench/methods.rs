@@ -22,8 +22,9 @@ pub enum Method {
     /// Radiance's `BSDF` material on the window (rtrace sweeps -ad; one bounce more than
     /// the mkillum scenes: light through it needs a bounce to arrive).
     BsdfMaterial,
-    /// cfsrad's mkillum with the sample in this basis; `interp` = `x=i`.
-    Mkillum { basis: OutputBasis, interp: bool },
+    /// cfsrad's mkillum with the sample in this basis; `interp` = `x=i`; `cell_mean` = the
+    /// cell-mean output `r=c` (docs/mkillum-output.md), else the plain polygon `r=p`.
+    Mkillum { basis: OutputBasis, interp: bool, cell_mean: bool },
     /// Upstream's workaround: a `BSDF`-material pane 5 mm outside a void surface given to
     /// upstream mkillum with an integer `d=` (its own direction grid).
     Workaround { directions: u32 },
@@ -36,13 +37,22 @@ impl Method {
     pub fn key(&self) -> String {
         match self {
             Method::BsdfMaterial => "bsdf-material".into(),
-            Method::Mkillum { basis, interp } => format!(
-                "mkillum-{}{}",
+            Method::Mkillum { basis, interp, cell_mean } => format!(
+                "mkillum-{}{}{}",
                 basis_key(*basis),
-                if *interp { "-xi" } else { "" }
+                if *interp { "-xi" } else { "" },
+                if *cell_mean { "-rc" } else { "" }
             ),
             Method::Workaround { .. } => "upstream-workaround".into(),
             Method::Closed => "cfs-left-out".into(),
+        }
+    }
+    /// mkillum's output form: `p` (one plain polygon) or `c` (cell-mean, `r=c`); None for
+    /// the methods whose window is no mkillum output of ours.
+    pub fn output(&self) -> Option<&'static str> {
+        match self {
+            Method::Mkillum { cell_mean, .. } => Some(if *cell_mean { "c" } else { "p" }),
+            _ => None,
         }
     }
     /// The transmission block of the bench's sample files this method computes from. The
@@ -58,10 +68,11 @@ impl Method {
     pub fn label(&self) -> String {
         match self {
             Method::BsdfMaterial => "BSDF material (rtrace)".into(),
-            Method::Mkillum { basis, interp } => format!(
-                "mkillum {}{}",
+            Method::Mkillum { basis, interp, cell_mean } => format!(
+                "mkillum {}{}{}",
                 basis_label(*basis),
-                if *interp { ", sun interpolated (x=i)" } else { "" }
+                if *interp { ", sun interpolated (x=i)" } else { "" },
+                if *cell_mean { ", cell-mean output (r=c)" } else { "" }
             ),
             Method::Workaround { directions } => {
                 format!("upstream mkillum d={directions} behind a BSDF-material pane")
@@ -248,13 +259,15 @@ pub fn prepare(
             let (built, cost) = measure(|| scene.build(engine, dir, &BuildOptions::default()))?;
             Ok(Prepared { built, cost, ab: spec.bsdf_ab(ctx.ab) })
         }
-        Method::Mkillum { basis, interp } => {
-            let settings = MkillumSettings {
-                samples: samples.unwrap_or(1000),
-                lights: true,
-                up: "+Z".into(),
-                extra: if *interp { vec!["x=i".into()] } else { Vec::new() },
-            };
+        Method::Mkillum { basis, interp, cell_mean } => {
+            let mut extra = Vec::new();
+            if *interp {
+                extra.push("x=i".into());
+            }
+            if *cell_mean {
+                extra.push("r=c".into());
+            }
+            let settings = MkillumSettings { samples: samples.unwrap_or(1000), lights: true, up: "+Z".into(), extra };
             let scene = scene_with(
                 spec,
                 Some(Pane::Cfs { xml: ctx.xml(*basis)?.to_path_buf(), settings }),

@@ -129,9 +129,12 @@ pub fn run(opts: &Options) -> anyhow::Result<Study> {
         ))
         .chain(cfg.mk_methods.iter().map(|&(b, i)| {
             (
-                Method::Mkillum { basis: b, interp: i },
+                Method::Mkillum { basis: b, interp: i, cell_mean: false },
                 cfg.mk_ladder.iter().map(|&(s, ad)| Setting { samples: Some(s), ad }).collect(),
             )
+        }))
+        .chain(cfg.mk_rc.iter().map(|&b| {
+            (Method::Mkillum { basis: b, interp: false, cell_mean: true }, cfg.mk_ladder.iter().map(|&(s, ad)| Setting { samples: Some(s), ad }).collect())
         }))
         .chain(std::iter::once((
             Method::Workaround { directions: 145 },
@@ -144,21 +147,17 @@ pub fn run(opts: &Options) -> anyhow::Result<Study> {
     if has(Part::Simple) {
         let spec = simple();
         let k = cfg.simple_steps.min(cfg.mk_ladder.len()).max(1);
-        let methods: Vec<(Method, Vec<Setting>)> = vec![
+        let mk_steps = || cfg.mk_ladder[..k].iter().map(|&(s, ad)| Setting { samples: Some(s), ad }).collect::<Vec<_>>();
+        let mut methods: Vec<(Method, Vec<Setting>)> = vec![
             (Method::BsdfMaterial, cfg.bsdf_ads[..k.min(cfg.bsdf_ads.len())].iter().map(|&ad| Setting { samples: None, ad }).collect()),
-            (
-                Method::Mkillum { basis: OutputBasis::KlemsFull, interp: false },
-                cfg.mk_ladder[..k].iter().map(|&(s, ad)| Setting { samples: Some(s), ad }).collect(),
-            ),
-            (
-                Method::Mkillum { basis: OutputBasis::Epfl, interp: false },
-                cfg.mk_ladder[..k].iter().map(|&(s, ad)| Setting { samples: Some(s), ad }).collect(),
-            ),
-            (
-                Method::Workaround { directions: 145 },
-                cfg.workaround_ladder[cfg.workaround_ladder.len() - 1..].iter().map(|&(s, ad)| Setting { samples: Some(s), ad }).collect(),
-            ),
+            (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: false, cell_mean: false }, mk_steps()),
+            (Method::Mkillum { basis: OutputBasis::Epfl, interp: false, cell_mean: false }, mk_steps()),
         ];
+        methods.extend(cfg.mk_rc.iter().map(|&b| (Method::Mkillum { basis: b, interp: false, cell_mean: true }, mk_steps())));
+        methods.push((
+            Method::Workaround { directions: 145 },
+            cfg.workaround_ladder[cfg.workaround_ladder.len() - 1..].iter().map(|&(s, ad)| Setting { samples: Some(s), ad }).collect(),
+        ));
         let sctx = Ctx { xml: lamb_xml.clone(), ..ctx.clone_for() };
         let SkySpec::Gensky(g) = &spec.sky else { unreachable!() };
         let sky = g.run(engine)?;

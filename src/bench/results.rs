@@ -16,6 +16,9 @@ pub struct Row {
     pub ab: u32,
     pub ad: u32,
     pub interp: bool,
+    /// mkillum's output form: `p` (plain polygon, `r=p`) or `c` (cell-mean, `r=c`); None
+    /// for the other methods.
+    pub output: Option<String>,
     /// Building the scene (gensky, oconv, mkillum).
     pub prepare_wall_s: f64,
     pub prepare_cpu_s: f64,

@@ -81,7 +81,7 @@ pub(super) fn run_scene(
     let mk_floor = std::cell::Cell::new(f64::INFINITY);
     let mut push_row = |method: &Method, st: &Setting, prep: &methods::Prepared, grid_cost: Cost, e: &[f64], extra: Cost, render: Option<(f64, Cost)>, target: Option<f64>| {
         let (basis, interp) = match method {
-            Method::Mkillum { basis, interp } => (Some(methods::basis_key(*basis).to_string()), *interp),
+            Method::Mkillum { basis, interp, .. } => (Some(methods::basis_key(*basis).to_string()), *interp),
             Method::BsdfMaterial | Method::Workaround { .. } => (Some("epfl".to_string()), false),
             Method::Closed => (None, false),
         };
@@ -102,6 +102,7 @@ pub(super) fn run_scene(
             ab: prep.ab,
             ad: st.ad,
             interp,
+            output: method.output().map(str::to_string),
             prepare_wall_s: prep.cost.wall_s + extra.wall_s,
             prepare_cpu_s: prep.cost.cpu_s + extra.cpu_s,
             grid_wall_s: grid_cost.wall_s,
@@ -193,7 +194,7 @@ pub(super) fn run_scene(
                 ));
             }
             let method = match d.output_basis {
-                Some(b) => Method::Mkillum { basis: b, interp: false },
+                Some(b) => Method::Mkillum { basis: b, interp: false, cell_mean: false },
                 None if d.bsdf_material => Method::BsdfMaterial,
                 None => Method::Closed,
             };

@@ -274,7 +274,7 @@ pub fn sweep(
             ceiling_max_jump_rel: cjump,
             ceiling_at_deg: cat,
             ceiling_mean_lux: cvals.iter().map(|v| super::metrics::mean(v)).collect(),
-            method: Method::Mkillum { basis: b, interp }.key(),
+            method: Method::Mkillum { basis: b, interp, cell_mean: false }.key(),
             azimuths_deg: azimuths.to_vec(),
             mean_lux: vals.iter().map(|v| super::metrics::mean(v)).collect(),
             max_jump_rel: jump,
@@ -364,7 +364,7 @@ pub fn grazing(ctx: &Ctx, lambert_xml: &[(OutputBasis, std::path::PathBuf)], wor
         Ok(())
     };
     for b in BASES {
-        run(Method::Mkillum { basis: b, interp: false }, 256)?;
+        run(Method::Mkillum { basis: b, interp: false, cell_mean: false }, 256)?;
     }
     run(Method::Workaround { directions: 145 }, workaround_samples)?;
     Ok(out)

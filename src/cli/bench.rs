@@ -34,6 +34,10 @@ pub struct StudyArgs {
     /// No progress bars.
     #[arg(long)]
     pub no_progress: bool,
+    /// The direct part's work plane as a grid of this spacing (m), e.g. 0.25, instead of six
+    /// sensors on the axis: a realistic sensor count for its timings.
+    #[arg(long, value_name = "M")]
+    pub direct_grid: Option<f64>,
 }
 
 #[derive(clap::Subcommand, Debug)]
@@ -156,9 +160,15 @@ fn study(a: StudyArgs) -> anyhow::Result<i32> {
     for p in &a.only {
         command += &format!(" --only {}", p.name());
     }
+    if let Some(h) = a.direct_grid {
+        anyhow::ensure!(h.is_finite() && h >= 0.05, "--direct-grid {h}: expected a spacing of at least 0.05 m");
+        command += &format!(" --direct-grid {h}");
+    }
     command += &format!(" --out {}", a.out.display());
+    let mut config = if a.quick { crate::bench::Config::quick() } else { crate::bench::Config::full() };
+    config.direct_grid = a.direct_grid;
     let opts = crate::bench::Options {
-        config: if a.quick { crate::bench::Config::quick() } else { crate::bench::Config::full() },
+        config,
         out: a.out.clone(),
         parts: if a.only.is_empty() { crate::bench::ALL_PARTS.to_vec() } else { a.only.clone() },
         progress: !a.no_progress && std::io::IsTerminal::is_terminal(&std::io::stderr()),
