@@ -9,7 +9,9 @@
 //! `cargo run --release --example unbiased_study -- office [epfl|klems|tregenza] [AD] [PX]
 //! [forms..]`: the demo office with the CFS upper window, mkillum once per form, then rtrace
 //! `-ab 7 -ad AD` (`AB=n` to change) on 55 work-plane sensors and a PX × PX rpict picture,
-//! CPU seconds of each, as ratios to the first form (default r=p r=c).
+//! CPU seconds of each, as ratios to the first form (default r=p r=c). A form `r=c/N` cuts
+//! the upper window into N horizontal strips, each its own r=c source (the grazing far
+//! work plane's fix, docs/mkillum-output.md).
 
 use cfsrad::engine::Engine;
 use cfsrad::iea21::synth::{self, Kind, SynthParams};
@@ -115,13 +117,24 @@ fn office(args: &[String]) -> anyhow::Result<()> {
     eprintln!("office, {basis:?}, Lumitop-like, -ab {ab} -ad {ad}, {} sensors, picture {px}x{px}", grid.nx * grid.ny);
     let mut base = None;
     for form in &forms {
-        let settings = MkillumSettings { samples: 2000, extra: vec![form.clone()], ..Default::default() };
-        let scene = Scene::new()
-            .room(room.clone())
-            .window(cfsrad::demo::lower_window())
-            .window(cfsrad::demo::upper_window(Pane::Cfs { xml: xml.clone(), settings }))
-            .sky(cfsrad::demo::sky(12, 21));
-        let dir = work.path().join(form.replace('=', "_"));
+        let (f, strips) = match form.split_once('/') {
+            Some((f, n)) => (f.to_string(), n.parse::<usize>().map_err(|_| anyhow::anyhow!("form {form}: expected r=c/N with N strips"))?),
+            None => (form.clone(), 1),
+        };
+        let settings = MkillumSettings { samples: 2000, extra: vec![f], ..Default::default() };
+        let mut scene = Scene::new().room(room.clone()).window(cfsrad::demo::lower_window()).sky(cfsrad::demo::sky(12, 21));
+        let up = cfsrad::demo::upper_window(Pane::Cfs { xml: xml.clone(), settings });
+        let h = (up.z1 - up.z0) / strips as f64;
+        for k in 0..strips {
+            let mut w = up.clone();
+            if strips > 1 {
+                w.name = format!("upper{k}");
+                w.z0 = up.z0 + k as f64 * h;
+                w.z1 = up.z0 + (k + 1) as f64 * h;
+            }
+            scene = scene.window(w);
+        }
+        let dir = work.path().join(form.replace(['=', '/'], "_"));
         let built = scene.build(engine, &dir, &BuildOptions { mkillum_options: RenderOptions { ab: Some(1), uncorrelated: Some(false), ..Default::default() }, ..Default::default() })?;
         let t0 = child_cpu();
         let v = built.illuminance(engine, &grid, &opts)?;

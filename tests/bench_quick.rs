@@ -144,5 +144,14 @@ fn tiny_direct_part_is_judged_against_the_exact_answer() {
                 assert!(r.rmse_rel < 0.05, "{} {}: RMS {:.4} against the exact answer", sc.key, r.method, r.rmse_rel);
             }
         }
+        // The cell-mean output (r=c) integrates each partition the renderer samples, where the
+        // plain polygon gives it the radiance toward the partition's centre: in the EPFL basis
+        // (no basis error) it removes most of the error. Measured (tiny, s=64): uniform RMS
+        // 0.83 % (r=p 3.98 %), sun 0.77 % (r=p 13.0 %); -u-, deterministic. Held to the issue's
+        // 2 % and to half of r=p's.
+        let rms = |m: &str| sc.rows.iter().find(|r| r.method == m).map(|r| r.rmse_rel).unwrap_or_else(|| panic!("{}: no {m} row", sc.key));
+        assert!(sc.rows.iter().filter(|r| r.method.ends_with("-rc")).all(|r| r.output.as_deref() == Some("c")));
+        let (p, c) = (rms("mkillum-epfl"), rms("mkillum-epfl-rc"));
+        assert!(c < 0.02 && c < 0.5 * p, "{}: r=c RMS {c:.4} against r=p {p:.4}", sc.key);
     }
 }

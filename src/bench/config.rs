@@ -91,6 +91,8 @@ pub struct Config {
     /// The direct part's work plane as a grid of this spacing (m) instead of six sensors on
     /// the axis (`--direct-grid`): a realistic sensor count.
     pub direct_grid: Option<f64>,
+    /// rtrace -ds for the methods' sensor grids (`--ds`); None: rtrace's default 0.2.
+    pub grid_ds: Option<f64>,
     /// Cell size (m) of the office's and simple scene's radiosity reference; None: none
     /// (38 s in a release build at 0.25 m, too long for the debug test suite).
     pub radiosity_h: Option<f64>,
@@ -137,6 +139,7 @@ impl Config {
             direct_workaround: vec![16, 64],
             direct_tol: 1e-4,
             direct_grid: None,
+            grid_ds: None,
             radiosity_h: Some(0.25),
         }
     }
@@ -178,6 +181,7 @@ impl Config {
             direct_workaround: vec![16, 64, 256],
             direct_tol: 1e-4,
             direct_grid: None,
+            grid_ds: None,
             radiosity_h: Some(0.25),
         }
     }
@@ -209,6 +213,7 @@ impl Config {
             direct_workaround: Vec::new(),
             direct_tol: 1e-3,
             direct_grid: None,
+            grid_ds: None,
             radiosity_h: None,
         }
     }

@@ -199,7 +199,8 @@ pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyh
                 // The BSDF material needs two bounces (sensor → pane → sky glow); the
                 // light-source outputs none: rtrace's defaults otherwise (-ds 0.2 -dj 0).
                 let ab = if matches!(method, Method::BsdfMaterial) { 2 } else { 0 };
-                let o = methods::grid_options(ab, st.ad.max(1));
+                let mut o = methods::grid_options(ab, st.ad.max(1));
+                o.ds = cfg.grid_ds.or(o.ds);
                 let (e, gc) = metrics::measure(|| sensor_lux(engine, &prep.built, &sensors, &o, 2))?;
                 let total = prep.cost + gc;
                 rows.push(Row {

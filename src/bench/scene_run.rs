@@ -145,7 +145,10 @@ pub(super) fn run_scene(
                 (Method::BsdfMaterial, Some(p)) => methods::Prepared { built: p.built.clone(), cost: p.cost, ab: p.ab },
                 _ => methods::prepare(ctx, spec, method, st.samples, &dir)?,
             };
-            let o = methods::grid_options(prep.ab, st.ad);
+            let mut o = methods::grid_options(prep.ab, st.ad);
+            // `--ds`: the renderer's source subdivision for the methods' grids (a study of
+            // the output source's sampling; the references keep the default).
+            o.ds = cfg.grid_ds.or(o.ds);
             let (e, gc) = metrics::measure(|| methods::illuminance(engine, &prep.built, &grid, &o, 2))?;
             let render = if cfg.render_x > 0 && k == cfg.render_step.min(settings.len() - 1) && !matches!(method, Method::Mkillum { interp: true, .. }) {
                 let rab = if matches!(method, Method::BsdfMaterial) { spec.bsdf_ab(cfg.render_ab) } else { cfg.render_ab };

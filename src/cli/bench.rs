@@ -38,6 +38,10 @@ pub struct StudyArgs {
     /// sensors on the axis: a realistic sensor count for its timings.
     #[arg(long, value_name = "M")]
     pub direct_grid: Option<f64>,
+    /// rtrace -ds for the methods' sensor grids (default: rtrace's 0.2), to study how the
+    /// renderer samples mkillum's output source; the references keep the default.
+    #[arg(long, value_name = "DS")]
+    pub ds: Option<f64>,
 }
 
 #[derive(clap::Subcommand, Debug)]
@@ -164,9 +168,14 @@ fn study(a: StudyArgs) -> anyhow::Result<i32> {
         anyhow::ensure!(h.is_finite() && h >= 0.05, "--direct-grid {h}: expected a spacing of at least 0.05 m");
         command += &format!(" --direct-grid {h}");
     }
+    if let Some(ds) = a.ds {
+        anyhow::ensure!(ds.is_finite() && ds >= 0.0, "--ds {ds}: expected a non-negative number (rtrace -ds)");
+        command += &format!(" --ds {ds}");
+    }
     command += &format!(" --out {}", a.out.display());
     let mut config = if a.quick { crate::bench::Config::quick() } else { crate::bench::Config::full() };
     config.direct_grid = a.direct_grid;
+    config.grid_ds = a.ds;
     let opts = crate::bench::Options {
         config,
         out: a.out.clone(),
