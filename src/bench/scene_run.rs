@@ -81,7 +81,7 @@ pub(super) fn run_scene(
     let mk_floor = std::cell::Cell::new(f64::INFINITY);
     let mut push_row = |method: &Method, st: &Setting, prep: &methods::Prepared, grid_cost: Cost, e: &[f64], extra: Cost, render: Option<(f64, Cost)>, target: Option<f64>| {
         let (basis, interp) = match method {
-            Method::Mkillum { basis, interp } => (Some(methods::basis_key(*basis).to_string()), *interp),
+            Method::Mkillum { basis, interp, .. } => (Some(methods::basis_key(*basis).to_string()), *interp),
             Method::BsdfMaterial | Method::Workaround { .. } => (Some("epfl".to_string()), false),
             Method::Closed => (None, false),
         };
@@ -102,6 +102,7 @@ pub(super) fn run_scene(
             ab: prep.ab,
             ad: st.ad,
             interp,
+            output: method.output().map(str::to_string),
             prepare_wall_s: prep.cost.wall_s + extra.wall_s,
             prepare_cpu_s: prep.cost.cpu_s + extra.cpu_s,
             grid_wall_s: grid_cost.wall_s,
@@ -144,7 +145,10 @@ pub(super) fn run_scene(
                 (Method::BsdfMaterial, Some(p)) => methods::Prepared { built: p.built.clone(), cost: p.cost, ab: p.ab },
                 _ => methods::prepare(ctx, spec, method, st.samples, &dir)?,
             };
-            let o = methods::grid_options(prep.ab, st.ad);
+            let mut o = methods::grid_options(prep.ab, st.ad);
+            // `--ds`: the renderer's source subdivision for the methods' grids (a study of
+            // the output source's sampling; the references keep the default).
+            o.ds = cfg.grid_ds.or(o.ds);
             let (e, gc) = metrics::measure(|| methods::illuminance(engine, &prep.built, &grid, &o, 2))?;
             let render = if cfg.render_x > 0 && k == cfg.render_step.min(settings.len() - 1) && !matches!(method, Method::Mkillum { interp: true, .. }) {
                 let rab = if matches!(method, Method::BsdfMaterial) { spec.bsdf_ab(cfg.render_ab) } else { cfg.render_ab };
@@ -193,7 +197,7 @@ pub(super) fn run_scene(
                 ));
             }
             let method = match d.output_basis {
-                Some(b) => Method::Mkillum { basis: b, interp: false },
+                Some(b) => Method::Mkillum { basis: b, interp: false, cell_mean: false },
                 None if d.bsdf_material => Method::BsdfMaterial,
                 None => Method::Closed,
             };
