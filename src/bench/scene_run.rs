@@ -286,25 +286,10 @@ pub(super) fn ratios(rows: &[Row]) -> Vec<Ratio> {
 
 /// The radiosity solution of the scene's box room at the grid's sensors (lux).
 fn radiosity_reference(ctx: &Ctx, spec: &SceneSpec, grid: &crate::scene::Grid, bsdf_ref: &[f64], h: f64) -> anyhow::Result<RadiosityRef> {
-    use crate::reference::{self as exact, Daylight, SunSpread};
     let ((values, _), c) = metrics::measure(|| -> anyhow::Result<(Vec<f64>, ())> {
-        let light = match &spec.sky {
-            SkySpec::Gensky(g) => Daylight::parse(&g.run(ctx.engine)?.text, "gensky")?,
-            SkySpec::Text(_) => return Err(anyhow!("the radiosity reference needs a gensky sky")),
-        };
-        let m = exact::direct::front_matrix(ctx.xml(OutputBasis::Epfl)?)?;
-        let mut em = vec![exact::Emitter::matrix_window(exact::Window::new(&spec.upper.vertices(), [0.0, 0.0, 1.0])?, &m, &light, SunSpread::Column)];
-        let mut windows = vec![spec.upper.clone()];
-        if let Some(l) = &spec.lower {
-            let tn = match l.pane {
-                Pane::Glass { transmittance } => crate::scene::glass_transmissivity(transmittance),
-                _ => return Err(anyhow!("the radiosity reference knows plain glass only in the lower window")),
-            };
-            em.push(exact::Emitter::glass_window(exact::Window::new(&l.vertices(), [0.0, 0.0, 1.0])?, tn, &light));
-            windows.push(l.clone());
-        }
-        let room = exact::radiosity::BoxRoom::from_scene(&spec.room, &windows);
-        let sol = exact::radiosity::solve(&room, &em, h, 1e-3)?;
+        let m = crate::reference::direct::front_matrix(ctx.xml(OutputBasis::Epfl)?)?;
+        let em = super::pictures::emitters(ctx.engine, spec, &m)?;
+        let sol = super::pictures::solve_room(spec, &em, h)?;
         Ok((grid.points().iter().map(|&p| crate::picture::EFFICACY * sol.irradiance(p, grid.normal)).collect(), ()))
     })?;
     Ok(RadiosityRef {

@@ -392,6 +392,61 @@ impl Emitter {
         }
     }
 
+    /// The view-factor integral of a smooth emission (glass, Lambertian) by adaptive 4 × 4
+    /// Gauss–Legendre cubature over the window's pieces: a square of the piece's parameters
+    /// is split in four while its rule and its quarters' disagree by more than `tol` × the
+    /// window's whole integral (estimated first), down to `depth` levels. Far cheaper than the
+    /// midpoint grid for the radiosity's many cell centres; not for a patch-wise output
+    /// (discontinuous in direction: [`Emitter::diffuse_irradiance`] is exact there).
+    pub fn cubature_irradiance(&self, p: V3, n: V3, tol: f64, depth: u32) -> f64 {
+        if dot(sub(p, self.window.polygon[0]), self.window.normal()) <= 0.0 {
+            return 0.0;
+        }
+        let pieces = self.window.pieces();
+        let whole: Vec<f64> = pieces.iter().map(|pc| self.gauss_square(p, n, pc, [0.0, 1.0, 0.0, 1.0])).collect();
+        let total: f64 = whole.iter().sum();
+        let eps = tol * total.abs().max(1e-300);
+        pieces.iter().zip(&whole).map(|(pc, w)| self.gauss_adapt(p, n, pc, [0.0, 1.0, 0.0, 1.0], *w, eps, depth)).sum()
+    }
+
+    fn gauss_adapt(&self, p: V3, n: V3, pc: &(V3, V3, V3, bool), sq: [f64; 4], whole: f64, eps: f64, depth: u32) -> f64 {
+        let (um, vm) = (0.5 * (sq[0] + sq[1]), 0.5 * (sq[2] + sq[3]));
+        let quarters = [[sq[0], um, sq[2], vm], [um, sq[1], sq[2], vm], [sq[0], um, vm, sq[3]], [um, sq[1], vm, sq[3]]];
+        let parts: Vec<f64> = quarters.iter().map(|q| self.gauss_square(p, n, pc, *q)).collect();
+        let sum: f64 = parts.iter().sum();
+        if depth == 0 || (sum - whole).abs() <= eps {
+            return sum;
+        }
+        quarters.iter().zip(&parts).map(|(q, w)| self.gauss_adapt(p, n, pc, *q, *w, 0.25 * eps, depth - 1)).sum()
+    }
+
+    /// 4 × 4 Gauss–Legendre over the parameter square `sq` = [u0, u1, v0, v1] of a piece.
+    fn gauss_square(&self, p: V3, n: V3, pc: &(V3, V3, V3, bool), sq: [f64; 4]) -> f64 {
+        const X: [f64; 4] = [0.069_431_844_202_973_7, 0.330_009_478_207_571_9, 0.669_990_521_792_428_1, 0.930_568_155_797_026_3];
+        const W: [f64; 4] = [0.173_927_422_568_726_9, 0.326_072_577_431_273_1, 0.326_072_577_431_273_1, 0.173_927_422_568_726_9];
+        let (o, eu, ev, tri) = *pc;
+        let z = self.window.normal();
+        let area = norm(cross(eu, ev)) * (sq[1] - sq[0]) * (sq[3] - sq[2]);
+        let mut sum = 0.0;
+        for (xa, wa) in X.iter().zip(&W) {
+            let u = sq[0] + xa * (sq[1] - sq[0]);
+            for (xb, wb) in X.iter().zip(&W) {
+                let v = sq[2] + xb * (sq[3] - sq[2]);
+                let (q, j) = if tri { (add(o, add(scale(eu, u), scale(ev, u * v))), u) } else { (add(o, add(scale(eu, u), scale(ev, v))), 1.0) };
+                let d = sub(p, q);
+                let r2 = dot(d, d);
+                let r = r2.sqrt();
+                let cw = dot(d, z) / r;
+                let cs = -dot(d, n) / r;
+                if cw <= 0.0 || cs <= 0.0 {
+                    continue;
+                }
+                sum += wa * wb * j * self.radiance(scale(d, 1.0 / r)) * cw * cs / r2;
+            }
+        }
+        sum * area
+    }
+
     fn grid_integral(&self, p: V3, n: V3, k: usize) -> f64 {
         let z = self.window.normal();
         let longest = self.window.pieces().iter().map(|(_, a, b, _)| norm(*a).max(norm(*b))).fold(0.0, f64::max);

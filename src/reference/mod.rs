@@ -11,6 +11,7 @@
 //! See `docs/reference.md` for the conventions and how each answer was checked.
 
 pub mod direct;
+pub mod picture;
 pub mod radiosity;
 pub mod sky;
 

@@ -18,7 +18,7 @@
 //! (view-factor integral, [`super::direct`]) plus Σ_k B_k/π · G(P, cell k), each cell
 //! clipped to the half-space in front of the sensor.
 
-use super::direct::{Emitter, Quadrature};
+use super::direct::{Distribution, Emitter, Quadrature};
 use super::{Error, V3, dot, projected_solid_angle, sub, unit};
 use std::f64::consts::PI;
 
@@ -104,7 +104,6 @@ pub fn solve(room: &BoxRoom, emitters: &[Emitter], h: f64, tol_direct: f64) -> R
     }
     let n = room.size.map(|d| ((d / h).round() as usize).max(1));
     let cell = [room.size[0] / n[0] as f64, room.size[1] / n[1] as f64, room.size[2] / n[2] as f64];
-    let q = Quadrature { tol: tol_direct, n0: 32, n_max: 1024 };
     let mut rho = Vec::new();
     let mut direct = Vec::new();
     for (fi, f) in FACES.iter().enumerate() {
@@ -133,7 +132,7 @@ pub fn solve(room: &BoxRoom, emitters: &[Emitter], h: f64, tol_direct: f64) -> R
                 }
                 let mut ek = 0.0;
                 for em in emitters {
-                    ek += cell_average(em, &rect, normal, q, 4);
+                    ek += cell_average(em, &rect, normal, tol_direct, 3);
                     ek += beam_average(em, &rect, normal);
                 }
                 e[k] = ek;
@@ -167,34 +166,57 @@ pub fn solve(room: &BoxRoom, emitters: &[Emitter], h: f64, tol_direct: f64) -> R
     Ok(Solution { room: room.clone(), emitters: emitters.to_vec(), n, cell, rho, direct, radiosity: b, iterations })
 }
 
-/// The window's diffuse light averaged over a cell: the centre's value, unless the four
-/// quarters' centres disagree with it by more than `q.tol` (near the window, where it
-/// varies like 1/r²): then the average of the quarters, each refined alike, `depth` levels.
-fn cell_average(em: &Emitter, rect: &[V3; 4], normal: V3, q: Quadrature, depth: u32) -> f64 {
+/// The window's diffuse light averaged over a cell: 2 × 2 Gauss–Legendre points of the
+/// cell against the rule on its four quarters; where they disagree by more than `tol`
+/// (relative; near the window, where the light varies like 1/r²) each quarter alike,
+/// `depth` levels. Each point to `tol`/20: a patch-wise output patch by patch
+/// ([`Emitter::diffuse_irradiance`]), a smooth one (glass) by adaptive cubature.
+fn cell_average(em: &Emitter, rect: &[V3; 4], normal: V3, tol: f64, depth: u32) -> f64 {
     let c = centre(rect);
     // A window behind the cell's plane (or in it: the façade) sends it nothing.
     if em.window.polygon.iter().all(|v| dot(sub(*v, c), normal) <= 1e-12) {
         return 0.0;
     }
-    let e0 = em.diffuse_irradiance(c, normal, q).value;
-    cell_refine(em, rect, normal, q, depth, e0)
+    let whole = cell_gauss(em, rect, normal, tol);
+    cell_refine(em, rect, normal, tol, depth, whole)
 }
 
-fn cell_refine(em: &Emitter, rect: &[V3; 4], normal: V3, q: Quadrature, depth: u32, e0: f64) -> f64 {
-    if depth == 0 {
-        return e0;
+/// The windows' diffuse direct light at a point to about `tol` (relative).
+pub(crate) fn point_direct(em: &Emitter, p: V3, n: V3, tol: f64) -> f64 {
+    match em.dist {
+        Distribution::Patches { .. } | Distribution::Lambertian(_) => em.diffuse_irradiance(p, n, Quadrature { tol: 5.0 * tol, n0: 32, n_max: 1024 }).value,
+        Distribution::Glass { .. } => em.cubature_irradiance(p, n, tol / 20.0, 6),
     }
+}
+
+fn quarters(rect: &[V3; 4]) -> [[V3; 4]; 4] {
     let m = |u: f64, v: f64| bilinear(rect, u, v);
-    let quarters: Vec<[V3; 4]> = [(0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5)]
-        .iter()
-        .map(|&(u0, v0)| [m(u0, v0), m(u0 + 0.5, v0), m(u0 + 0.5, v0 + 0.5), m(u0, v0 + 0.5)])
-        .collect();
-    let es: Vec<f64> = quarters.iter().map(|r| em.diffuse_irradiance(centre(r), normal, q).value).collect();
+    [(0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5)].map(|(u0, v0)| [m(u0, v0), m(u0 + 0.5, v0), m(u0 + 0.5, v0 + 0.5), m(u0, v0 + 0.5)])
+}
+
+/// The 2 × 2 Gauss–Legendre mean over a cell.
+fn cell_gauss(em: &Emitter, rect: &[V3; 4], normal: V3, tol: f64) -> f64 {
+    const X: [f64; 2] = [0.211_324_865_405_187_1, 0.788_675_134_594_812_9];
+    let mut s = 0.0;
+    for xa in X {
+        for xb in X {
+            s += 0.25 * point_direct(em, bilinear(rect, xa, xb), normal, tol);
+        }
+    }
+    s
+}
+
+fn cell_refine(em: &Emitter, rect: &[V3; 4], normal: V3, tol: f64, depth: u32, whole: f64) -> f64 {
+    if depth == 0 {
+        return whole;
+    }
+    let qs = quarters(rect);
+    let es: Vec<f64> = qs.iter().map(|r| cell_gauss(em, r, normal, tol)).collect();
     let mean = es.iter().sum::<f64>() / 4.0;
-    if (mean - e0).abs() <= q.tol * mean.abs().max(1e-300) {
+    if (mean - whole).abs() <= tol * mean.abs().max(1e-300) {
         return mean;
     }
-    quarters.iter().zip(&es).map(|(r, e)| cell_refine(em, r, normal, q, depth - 1, *e)).sum::<f64>() / 4.0
+    qs.iter().zip(&es).map(|(r, e)| cell_refine(em, r, normal, tol, depth - 1, *e)).sum::<f64>() / 4.0
 }
 
 /// The beam of plain glazing averaged over a cell, exactly: the window's shadow-cast
