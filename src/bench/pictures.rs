@@ -3,6 +3,7 @@
 //! pictures against it.
 
 use super::*;
+use crate::picture::Picture;
 use crate::reference::radiosity::{self, BoxRoom, Solution};
 use crate::reference::{self as exact, Daylight, Emitter, SunSpread};
 
@@ -30,4 +31,181 @@ pub fn solve_room(spec: &SceneSpec, emitters: &[Emitter], h: f64) -> anyhow::Res
     windows.extend(spec.lower.iter().cloned());
     let room = BoxRoom::from_scene(&spec.room, &windows);
     Ok(radiosity::solve(&room, emitters, h, 1e-3)?)
+}
+
+/// The exact picture of the solved room (grey: the scalar radiance in every channel) and
+/// which pixels see a window through their centre.
+pub fn reference_picture(sol: &Solution, view: &crate::radiance::rpict::View, x: usize, y: usize, ss: usize) -> anyhow::Result<(Picture, Vec<bool>)> {
+    let l = sol.picture(view, x, y, ss)?;
+    let mask = sol.window_mask(view, x, y)?;
+    let mut pic = Picture::new(x, y);
+    pic.data = l.iter().map(|v| [*v as f32; 3]).collect();
+    Ok((pic, mask))
+}
+
+/// A picture's errors against the exact one (luminance, cd/m²).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PictureErrors {
+    /// (mean L − mean Lref) / mean Lref over all pixels.
+    pub mean_rel_err: f64,
+    /// √(mean (L − Lref)²) / mean Lref over the pixels that see a room surface.
+    pub rmse_rel: f64,
+    /// The same over the pixels that see a window (None: no window in view).
+    pub window_rmse_rel: Option<f64>,
+}
+
+/// `pic` against the exact `reference` (same size; `window[i]`: pixel i sees a window).
+pub fn picture_errors(reference: &Picture, window: &[bool], pic: &Picture) -> anyhow::Result<PictureErrors> {
+    if (pic.width, pic.height) != (reference.width, reference.height) {
+        return Err(anyhow!("picture {}×{} against a reference of {}×{}: render at the reference's size", pic.width, pic.height, reference.width, reference.height));
+    }
+    let (r, l) = (reference.luminance(), pic.luminance());
+    let mean = |v: &[f32]| v.iter().map(|x| *x as f64).sum::<f64>() / v.len().max(1) as f64;
+    let rms = |want: bool| -> Option<f64> {
+        let (mut se, mut sr, mut n) = (0.0, 0.0, 0usize);
+        for i in 0..r.len() {
+            if window[i] == want {
+                se += (l[i] as f64 - r[i] as f64).powi(2);
+                sr += r[i] as f64;
+                n += 1;
+            }
+        }
+        (n > 0 && sr > 0.0).then(|| (se / n as f64).sqrt() / (sr / n as f64))
+    };
+    Ok(PictureErrors {
+        mean_rel_err: mean(&l) / mean(&r) - 1.0,
+        rmse_rel: rms(false).unwrap_or(f64::NAN),
+        window_rmse_rel: rms(true),
+    })
+}
+
+/// A false-colour PNG of |L − Lref| / Lref (%, 0–50 %).
+pub fn write_error_png(reference: &Picture, pic: &Picture, path: &Path, title: &str) -> anyhow::Result<()> {
+    let (r, l) = (reference.luminance(), pic.luminance());
+    let mut e = Picture::new(pic.width, pic.height);
+    e.data = r.iter().zip(&l).map(|(a, b)| {
+        let v = if *a > 0.0 { 100.0 * ((b - a) / a).abs() } else { 0.0 };
+        [v / crate::picture::EFFICACY as f32; 3]
+    }).collect();
+    let fc = crate::picture::FalseColor { unit: crate::picture::Unit::Percent, max: Some(50.0), decades: 0, steps: 5, title: title.into() };
+    e.write_falsecolor_png(path, &fc)?;
+    Ok(())
+}
+
+/// One picture of a method at one setting, against the exact picture.
+#[derive(Debug, Clone, Serialize)]
+pub struct PictureRow {
+    pub scene: String,
+    pub method: String,
+    pub setting: String,
+    pub prepare_wall_s: f64,
+    pub render_wall_s: f64,
+    pub wall_s: f64,
+    pub mean_lum: f64,
+    pub picture_mean_rel_err: f64,
+    pub picture_rmse_rel: f64,
+    pub picture_window_rmse_rel: Option<f64>,
+    pub reference: String,
+    pub png: String,
+}
+
+/// rpict settings a user would choose: the ambient cache on, `-u-`.
+pub fn user_settings() -> Vec<(String, crate::radiance::options::RenderOptions)> {
+    let o = |ab: u32, ad: u32, as_: u32, aa: f64, ar: u32| crate::radiance::options::RenderOptions {
+        ab: Some(ab),
+        ad: Some(ad),
+        as_: Some(as_),
+        aa: Some(aa),
+        ar: Some(ar),
+        lw: Some(1e-5),
+        uncorrelated: Some(false),
+        ..Default::default()
+    };
+    vec![
+        ("-ab 4 -ad 256 -as 128 -aa 0.2 -ar 32".into(), o(4, 256, 128, 0.2, 32)),
+        ("-ab 7 -ad 1024 -as 512 -aa 0.1 -ar 64".into(), o(7, 1024, 512, 0.1, 64)),
+    ]
+}
+
+/// Renders the scene with each method at each user setting and compares with the exact
+/// picture of `sol` (x × y pixels, the demo's view). Writes the PNGs in `out`.
+pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Option<u32>)], x: usize, out: &Path) -> anyhow::Result<(Picture, Vec<PictureRow>)> {
+    std::fs::create_dir_all(out)?;
+    let view = crate::demo::view();
+    let key = spec.key;
+    let mut rows = Vec::new();
+    let mut reference: Option<(Picture, Vec<bool>)> = None;
+    for (method, samples) in methods {
+        let dir = ctx.work.join(format!("pictures_{key}_{}", method.key()));
+        let prep = methods::prepare(ctx, spec, method, *samples, &dir)?;
+        for (k, (label, o)) in user_settings().into_iter().enumerate() {
+            let mut o = o;
+            if matches!(method, Method::BsdfMaterial) {
+                o.ab = o.ab.map(|ab| spec.bsdf_ab(ab));
+            }
+            let hdr = dir.join(format!("{k}.hdr"));
+            let (pic, c) = metrics::measure(|| -> anyhow::Result<Picture> { Ok(prep.built.render(ctx.engine, &view, x as u32, x as u32, &o, &hdr)?) })?;
+            if reference.is_none() {
+                let r = reference_picture(sol, &view, pic.width, pic.height, 3)?;
+                r.0.write_hdr(&out.join(format!("{key}_exact.hdr")))?;
+                r.0.write_falsecolor_png(&out.join(format!("{key}_exact.png")), &crate::picture::FalseColor { decades: 2, title: format!("{key}: exact picture"), ..Default::default() })?;
+                reference = Some(r);
+            }
+            let (r, mask) = reference.as_ref().expect("set above");
+            let e = picture_errors(r, mask, &pic)?;
+            let png = format!("{key}_{}_{k}_error.png", method.key());
+            write_error_png(r, &pic, &out.join(&png), &format!("{} {label}", method.label()))?;
+            let l = pic.luminance();
+            rows.push(PictureRow {
+                scene: key.into(),
+                method: method.key(),
+                setting: match samples { Some(s) => format!("s={s} {label}"), None => label.clone() },
+                prepare_wall_s: prep.cost.wall_s,
+                render_wall_s: c.wall_s,
+                wall_s: prep.cost.wall_s + c.wall_s,
+                mean_lum: l.iter().map(|v| *v as f64).sum::<f64>() / l.len() as f64,
+                picture_mean_rel_err: e.mean_rel_err,
+                picture_rmse_rel: e.rmse_rel,
+                picture_window_rmse_rel: e.window_rmse_rel,
+                reference: "exact".into(),
+                png,
+            });
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    Ok((reference.map(|r| r.0).unwrap_or_else(|| Picture::new(0, 0)), rows))
+}
+
+/// `examples/pictures.rs`: the exact picture of the office or the simple scene and each
+/// method's pictures against it, in `out` (results.json there).
+pub fn run_standalone(out: &Path, scene: &str, x: usize, h: f64) -> anyhow::Result<Vec<PictureRow>> {
+    std::fs::create_dir_all(out)?;
+    let out = out.canonicalize()?;
+    let engine = Engine::ensure()?;
+    let mkillum = crate::scene::find_mkillum().ok_or_else(|| anyhow!("cannot find cfsrad's mkillum program (set CFSRAD_MKILLUM)"))?;
+    let work = out.join("work");
+    std::fs::create_dir_all(&work)?;
+    let (spec, kind, stem) = match scene {
+        "office" => (office(), Kind::Lumitop, "lumitop_synthetic"),
+        "simple" => (simple(), Kind::Lambert, "lambert_synthetic"),
+        _ => return Err(anyhow!("scene `{scene}`: expected office or simple")),
+    };
+    let (xml, m) = samples(&out.join("samples"), stem, kind)?;
+    let ctx = Ctx { engine, mkillum, xml, work: work.clone(), ab: 7 };
+    let t = Instant::now();
+    let em = emitters(engine, &spec, &crate::reference::direct::front_matrix(ctx.xml(OutputBasis::Epfl)?)?)?;
+    let _ = m;
+    let sol = solve_room(&spec, &em, h)?;
+    eprintln!("{scene}: radiosity {:.1} s", t.elapsed().as_secs_f64());
+    let methods = [
+        (Method::BsdfMaterial, None),
+        (Method::Mkillum { basis: OutputBasis::Epfl, interp: false }, Some(512)),
+        (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: false }, Some(512)),
+    ];
+    let t = Instant::now();
+    let (_, rows) = study(&ctx, &spec, &sol, &methods, x, &out)?;
+    eprintln!("{scene}: pictures {:.1} s", t.elapsed().as_secs_f64());
+    crate::fsutil::write_bytes_atomic(&out.join("results.json"), serde_json::to_string_pretty(&rows)?.as_bytes())?;
+    let _ = std::fs::remove_dir_all(&work);
+    Ok(rows)
 }

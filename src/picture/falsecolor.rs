@@ -31,6 +31,8 @@ pub enum Unit {
     CdM2,
     /// Illuminance, lux.
     Lux,
+    /// A relative error, per cent (the picture holds it as if it were cd/m²).
+    Percent,
 }
 
 impl Unit {
@@ -38,6 +40,7 @@ impl Unit {
         match self {
             Unit::CdM2 => "cd/m²",
             Unit::Lux => "lux",
+            Unit::Percent => "%",
         }
     }
 }

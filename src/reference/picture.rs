@@ -100,6 +100,23 @@ impl Solution {
         Ok(out)
     }
 
+    /// Which pixels of the view see a window through their centre.
+    pub fn window_mask(&self, view: &View, xres: usize, yres: usize) -> Result<Vec<bool>, Error> {
+        let rays = Rays::new(view, xres, yres)?;
+        let mut out = Vec::with_capacity(xres * yres);
+        for j in 0..yres {
+            for i in 0..xres {
+                let d = rays.dir(i as f64 + 0.5, j as f64 + 0.5);
+                out.push(self.trace_window(view.vp, d));
+            }
+        }
+        Ok(out)
+    }
+
+    fn trace_window(&self, org: V3, d: V3) -> bool {
+        self.emitters.iter().any(|em| em.window.hit(org, d).is_some())
+    }
+
     fn face_normal(&self, face: usize) -> V3 {
         let mut v = [0.0; 3];
         let (axis, side) = FACE_AXES[face];
