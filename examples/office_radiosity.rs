@@ -3,6 +3,8 @@
 //! mesh-halving check at the work-plane sensors of `bench --quick` (0.75 m).
 //!
 //!     cargo run --release --example office_radiosity [h ...]     (default: 0.25 0.125)
+//!
+//! `TOL=3e-4` tightens the cells' direct light (default 1e-3, as the bench).
 use cfsrad::bench::{self, methods};
 use cfsrad::engine::Engine;
 use std::time::Instant;
@@ -24,7 +26,8 @@ fn main() -> anyhow::Result<()> {
     let mut prev: Option<Vec<f64>> = None;
     for h in hs {
         let t = Instant::now();
-        let sol = bench::pictures::solve_room(&spec, &emitters, h)?;
+        let tol: f64 = std::env::var("TOL").ok().and_then(|s| s.parse().ok()).unwrap_or(1e-3);
+        let sol = bench::pictures::solve_room_tol(&spec, &emitters, h, tol)?;
         let ts = t.elapsed();
         let t = Instant::now();
         let e: Vec<f64> = grid.points().iter().map(|p| cfsrad::picture::EFFICACY * sol.irradiance(*p, grid.normal)).collect();

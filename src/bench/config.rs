@@ -87,6 +87,8 @@ pub struct Config {
     /// Cell size (m) of the office's and simple scene's radiosity reference; None: none
     /// (38 s in a release build at 0.25 m, too long for the debug test suite).
     pub radiosity_h: Option<f64>,
+    /// Width of the pictures against the exact picture (0: none; needs `radiosity_h`).
+    pub picture_x: u32,
 }
 
 fn ser_bases<S: serde::Serializer>(v: &[OutputBasis], s: S) -> Result<S::Ok, S::Error> {
@@ -129,6 +131,7 @@ impl Config {
             direct_workaround: vec![16, 64],
             direct_tol: 1e-4,
             radiosity_h: Some(0.25),
+            picture_x: 256,
         }
     }
 
@@ -168,6 +171,7 @@ impl Config {
             direct_workaround: vec![16, 64, 256],
             direct_tol: 1e-4,
             radiosity_h: Some(0.25),
+            picture_x: 256,
         }
     }
 
@@ -197,6 +201,7 @@ impl Config {
             direct_workaround: Vec::new(),
             direct_tol: 1e-3,
             radiosity_h: None,
+            picture_x: 0,
         }
     }
 }

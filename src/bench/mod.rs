@@ -70,8 +70,9 @@ pub fn run(opts: &Options) -> anyhow::Result<Study> {
     std::fs::create_dir_all(&work)?;
     let has = |p: Part| opts.parts.contains(&p);
 
-    let office_n = 1 + cfg.bsdf_ads.len() + cfg.mk_methods.len() * cfg.mk_ladder.len() + cfg.workaround_ladder.len() + cfg.targets.len();
-    let simple_n = 1 + cfg.simple_steps * 3 + 1 + 1;
+    let pictures_n = if cfg.picture_x > 0 && cfg.radiosity_h.is_some() { pictures::steps(cfg) } else { 0 };
+    let office_n = pictures_n + 1 + cfg.bsdf_ads.len() + cfg.mk_methods.len() * cfg.mk_ladder.len() + cfg.workaround_ladder.len() + cfg.targets.len();
+    let simple_n = pictures_n + 1 + cfg.simple_steps * 3 + 1 + 1;
     let sweep_n = cfg.sweep_steps * cfg.sweep_methods.len();
     let total = 1
         + if has(Part::Office) { office_n } else { 0 }
@@ -107,6 +108,7 @@ pub fn run(opts: &Options) -> anyhow::Result<Study> {
         sky_sun: Vec::new(),
         total_seconds: 0.0,
         files: Vec::new(),
+        pictures: Vec::new(),
     };
 
     // The office's incoming light: auto and two stability studies use it.
@@ -139,8 +141,11 @@ pub fn run(opts: &Options) -> anyhow::Result<Study> {
             cfg.workaround_ladder.iter().map(|&(s, ad)| Setting { samples: Some(s), ad }).collect(),
         )))
         .collect();
-        let r = run_scene(&ctx, cfg, &office_spec, &methods, &lumi, office_inc.as_ref(), &pr)?;
+        let (r, sol) = run_scene(&ctx, cfg, &office_spec, &methods, &lumi, office_inc.as_ref(), &pr)?;
         study.scenes.push(r);
+        if let Some(sol) = sol.filter(|_| cfg.picture_x > 0) {
+            study.pictures.push(pictures::for_scene(&ctx, cfg, &office_spec, &sol, &out, &pr)?);
+        }
     }
     if has(Part::Simple) {
         let spec = simple();
@@ -168,8 +173,11 @@ pub fn run(opts: &Options) -> anyhow::Result<Study> {
         let mut scfg = cfg.clone();
         scfg.targets = vec![cfg.targets[0]];
         scfg.render_x = 0;
-        let r = run_scene(&sctx, &scfg, &spec, &methods, &lamb, Some(&inc), &pr)?;
+        let (r, sol) = run_scene(&sctx, &scfg, &spec, &methods, &lamb, Some(&inc), &pr)?;
         study.scenes.push(r);
+        if let Some(sol) = sol.filter(|_| cfg.picture_x > 0) {
+            study.pictures.push(pictures::for_scene(&sctx, cfg, &spec, &sol, &out, &pr)?);
+        }
     }
     let grid = methods::grid(&office_spec, cfg.spacing);
     if has(Part::Smear) {

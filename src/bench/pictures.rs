@@ -27,10 +27,15 @@ pub fn emitters(engine: &Engine, spec: &SceneSpec, m: &Matrix) -> anyhow::Result
 
 /// The scene's box room solved with cells of about `h` m.
 pub fn solve_room(spec: &SceneSpec, emitters: &[Emitter], h: f64) -> anyhow::Result<Solution> {
+    solve_room_tol(spec, emitters, h, 1e-3)
+}
+
+/// [`solve_room`] with the cells' direct light to `tol` (relative).
+pub fn solve_room_tol(spec: &SceneSpec, emitters: &[Emitter], h: f64, tol: f64) -> anyhow::Result<Solution> {
     let mut windows = vec![spec.upper.clone()];
     windows.extend(spec.lower.iter().cloned());
     let room = BoxRoom::from_scene(&spec.room, &windows);
-    Ok(radiosity::solve(&room, emitters, h, 1e-3)?)
+    Ok(radiosity::solve(&room, emitters, h, tol)?)
 }
 
 /// The exact picture of the solved room (grey: the scalar radiance in every channel) and
@@ -106,6 +111,8 @@ pub struct PictureRow {
     pub picture_rmse_rel: f64,
     pub picture_window_rmse_rel: Option<f64>,
     pub reference: String,
+    /// The exact picture's time, on the row that computed it.
+    pub reference_wall_s: f64,
     pub png: String,
 }
 
@@ -129,12 +136,13 @@ pub fn user_settings() -> Vec<(String, crate::radiance::options::RenderOptions)>
 
 /// Renders the scene with each method at each user setting and compares with the exact
 /// picture of `sol` (x × y pixels, the demo's view). Writes the PNGs in `out`.
-pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Option<u32>)], x: usize, out: &Path) -> anyhow::Result<(Picture, Vec<PictureRow>)> {
+pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Option<u32>)], x: usize, out: &Path, known: Option<&(Picture, Vec<bool>)>) -> anyhow::Result<((Picture, Vec<bool>), Vec<PictureRow>)> {
     std::fs::create_dir_all(out)?;
     let view = crate::demo::view();
     let key = spec.key;
     let mut rows = Vec::new();
-    let mut reference: Option<(Picture, Vec<bool>)> = None;
+    let mut reference: Option<(Picture, Vec<bool>)> = known.cloned();
+    let mut reference_wall_s = 0.0;
     for (method, samples) in methods {
         let dir = ctx.work.join(format!("pictures_{key}_{}", method.key()));
         let prep = methods::prepare(ctx, spec, method, *samples, &dir)?;
@@ -146,7 +154,9 @@ pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Op
             let hdr = dir.join(format!("{k}.hdr"));
             let (pic, c) = metrics::measure(|| -> anyhow::Result<Picture> { Ok(prep.built.render(ctx.engine, &view, x as u32, x as u32, &o, &hdr)?) })?;
             if reference.is_none() {
+                let t = Instant::now();
                 let r = reference_picture(sol, &view, pic.width, pic.height, 3)?;
+                reference_wall_s = t.elapsed().as_secs_f64();
                 r.0.write_hdr(&out.join(format!("{key}_exact.hdr")))?;
                 r.0.write_falsecolor_png(&out.join(format!("{key}_exact.png")), &crate::picture::FalseColor { decades: 2, title: format!("{key}: exact picture"), ..Default::default() })?;
                 reference = Some(r);
@@ -168,12 +178,14 @@ pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Op
                 picture_rmse_rel: e.rmse_rel,
                 picture_window_rmse_rel: e.window_rmse_rel,
                 reference: "exact".into(),
+                reference_wall_s,
                 png,
             });
+            reference_wall_s = 0.0;
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
-    Ok((reference.map(|r| r.0).unwrap_or_else(|| Picture::new(0, 0)), rows))
+    Ok((reference.unwrap_or_else(|| (Picture::new(0, 0), Vec::new())), rows))
 }
 
 /// `examples/pictures.rs`: the exact picture of the office or the simple scene and each
@@ -203,9 +215,109 @@ pub fn run_standalone(out: &Path, scene: &str, x: usize, h: f64) -> anyhow::Resu
         (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: false }, Some(512)),
     ];
     let t = Instant::now();
-    let (_, rows) = study(&ctx, &spec, &sol, &methods, x, &out)?;
+    let (_, rows) = study(&ctx, &spec, &sol, &methods, x, &out, None)?;
     eprintln!("{scene}: pictures {:.1} s", t.elapsed().as_secs_f64());
     crate::fsutil::write_bytes_atomic(&out.join("results.json"), serde_json::to_string_pretty(&rows)?.as_bytes())?;
     let _ = std::fs::remove_dir_all(&work);
     Ok(rows)
+}
+
+/// A scene's pictures against its exact picture.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScenePictures {
+    pub scene: String,
+    pub width: usize,
+    pub height: usize,
+    /// Computing the exact picture (the radiosity solve not included).
+    pub reference_wall_s: f64,
+    pub reference_png: String,
+    pub rows: Vec<PictureRow>,
+    /// Time to 5 % / 10 % per-pixel RMS, and its ratio to the BSDF material's.
+    pub ratios: Vec<Ratio>,
+}
+
+/// The methods of the pictures: the BSDF material, mkillum EPFL and Klems and the upstream
+/// workaround at the middle of their ladders.
+fn picture_methods(cfg: &Config) -> Vec<(Method, Option<u32>)> {
+    let mid = |l: &[(u32, u32)]| l.get(l.len() / 2).map(|x| x.0);
+    vec![
+        (Method::BsdfMaterial, None),
+        (Method::Mkillum { basis: OutputBasis::Epfl, interp: false }, mid(&cfg.mk_ladder)),
+        (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: false }, mid(&cfg.mk_ladder)),
+        (Method::Workaround { directions: 145 }, mid(&cfg.workaround_ladder)),
+    ]
+}
+
+/// Progress steps of one scene's pictures.
+pub(super) fn steps(cfg: &Config) -> usize {
+    picture_methods(cfg).len()
+}
+
+pub(super) fn for_scene(ctx: &Ctx, cfg: &Config, spec: &SceneSpec, sol: &Solution, out: &Path, pr: &Progress) -> anyhow::Result<ScenePictures> {
+    let dir = out.join("pictures");
+    let mut rows = Vec::new();
+    let mut reference = None;
+    let mut ref_s = 0.0;
+    for m in picture_methods(cfg) {
+        pr.step(format!("{}: pictures, {} against the exact picture", spec.key, m.0.key()));
+        let (r, mut rs) = study(ctx, spec, sol, std::slice::from_ref(&m), cfg.picture_x as usize, &dir, reference.as_ref())?;
+        if reference.is_none() {
+            ref_s = rs.iter().map(|x: &PictureRow| x.reference_wall_s).sum();
+            reference = Some(r);
+        }
+        rows.append(&mut rs);
+        pr.done();
+    }
+    let pic = reference.map(|r| r.0).unwrap_or_else(|| Picture::new(0, 0));
+    let mut ratios = Vec::new();
+    for &target in &[0.05, 0.10] {
+        let tte = |m: &str| metrics::time_to_error(&rows.iter().filter(|r| r.method == m).map(|r| (r.wall_s, r.picture_rmse_rel)).collect::<Vec<_>>(), target);
+        let base = tte("bsdf-material");
+        for (m, _) in picture_methods(cfg) {
+            let t = tte(&m.key());
+            ratios.push(Ratio {
+                method: m.key(),
+                target,
+                seconds: t.map(|t| t.seconds),
+                how: t.map(|t| t.how),
+                ratio: match (t, base) {
+                    (Some(t), Some(b)) => Some(t.seconds / b.seconds),
+                    _ => None,
+                },
+            });
+        }
+    }
+    Ok(ScenePictures {
+        scene: spec.key.into(),
+        width: pic.width,
+        height: pic.height,
+        reference_wall_s: ref_s,
+        reference_png: format!("pictures/{}_exact.png", spec.key),
+        rows,
+        ratios,
+    })
+}
+
+/// The report's section.
+pub(super) fn html(s: &Study) -> String {
+    use std::fmt::Write as _;
+    if s.pictures.is_empty() {
+        return String::new();
+    }
+    let mut h = String::from("<h2>Pictures against the exact picture</h2>\n<p>The exact picture (src/reference/picture.rs) is computed without the renderer: per pixel the first surface the ray meets in the box room, L = ρ/π × (the windows' direct light + the glass beam + the radiosity cells' light gathered at that point); through a window its radiance back along the ray; pixels at an edge averaged over 3 × 3 rays. Each method is rendered by rpict with the ambient cache at settings a user would choose (<code>-u-</code>, the same view and size). <b>mean</b>: (mean L − mean L<sub>ref</sub>) / mean L<sub>ref</sub> over all pixels; <b>RMS</b>: √(mean (L − L<sub>ref</sub>)²) / mean L<sub>ref</sub> over the pixels that see a room surface (window pixels apart). Time = building the scene (mkillum included) + rpict.</p>\n");
+    for sp in &s.pictures {
+        let _ = write!(h, "<h3>{} ({}×{}; exact picture {:.1} s)</h3>\n<p><img src=\"{}\" alt=\"exact picture\"></p>\n<table><tr><th>method</th><th>setting</th><th>time (s)</th><th>mean</th><th>RMS</th><th>error picture</th></tr>\n", sp.scene, sp.width, sp.height, sp.reference_wall_s, sp.reference_png);
+        for r in &sp.rows {
+            let _ = write!(h, "<tr><td>{}</td><td>{}</td><td>{:.1}</td><td>{:+.1} %</td><td>{:.1} %</td><td><img src=\"pictures/{}\" width=\"200\"></td></tr>\n", r.method, r.setting, r.wall_s, 100.0 * r.picture_mean_rel_err, 100.0 * r.picture_rmse_rel, r.png);
+        }
+        h += "</table>\n<p>Time to a per-pixel RMS of ";
+        let parts: Vec<String> = sp.ratios.iter().map(|r| match (r.seconds, r.ratio) {
+            (Some(t), Some(q)) => format!("{:.0} % {}: {} {:.0} s = {:.2}×", 100.0 * r.target, r.method, r.how.unwrap_or(""), t, q),
+            (Some(t), None) => format!("{:.0} % {}: {} {:.0} s", 100.0 * r.target, r.method, r.how.unwrap_or(""), t),
+            _ => format!("{:.0} % {}: not reached", 100.0 * r.target, r.method),
+        }).collect();
+        h += &parts.join("; ");
+        h += " (ratios to the BSDF material of the same run).</p>\n";
+    }
+    h
 }

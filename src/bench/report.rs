@@ -26,7 +26,14 @@ const COLOURS: [RGBColor; 9] = [
 pub fn write_all(s: &Study, out: &Path) -> anyhow::Result<Vec<String>> {
     let mut files = Vec::new();
     let rows: Vec<&Row> = s.rows();
-    let rj = serde_json::to_vec_pretty(&rows)?;
+    // The pictures' rows (picture_rmse_rel, picture_mean_rel_err, reference "exact") after the sensors'.
+    let mut all: Vec<serde_json::Value> = rows.iter().map(serde_json::to_value).collect::<Result<_, _>>()?;
+    for p in &s.pictures {
+        for r in &p.rows {
+            all.push(serde_json::to_value(r)?);
+        }
+    }
+    let rj = serde_json::to_vec_pretty(&all)?;
     crate::fsutil::write_bytes_atomic(&out.join("results.json"), &rj).context("writing results.json")?;
     files.push("results.json".to_string());
     for sc in &s.scenes {
@@ -394,6 +401,7 @@ pub fn html(s: &Study) -> String {
         h += "</table>\n";
         h += &repro(s, "sky");
     }
+    h += &super::pictures::html(s);
     h += "<h2>Not compared</h2>\n<p>The paper's earlier approach for sharp devices (a two-peak <code>prism2</code> approximation) is not in the chart: prism2 models two specular redirections with fixed fractions, and the Lumitop-like sample is 25–100 % diffuse with a 10° lobe; a prism2 fit would leave out most of its light, so any time it saved would be bought with an error the chart cannot show honestly.</p>\n";
     h += "<p><small>Data: <a href=\"results.json\">results.json</a> (one row per method and setting), <a href=\"study.json\">study.json</a> (everything).</small></p>\n</body></html>\n";
     h

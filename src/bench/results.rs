@@ -124,6 +124,8 @@ pub struct SceneResult {
 #[derive(Debug, Clone, Serialize)]
 pub struct Study {
     pub config: Config,
+    /// Office / simple scene: each method's pictures against the exact picture.
+    pub pictures: Vec<pictures::ScenePictures>,
     pub command: String,
     pub engine: String,
     pub parts: Vec<Part>,

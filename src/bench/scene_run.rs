@@ -21,7 +21,7 @@ pub(super) fn run_scene(
     epfl: &Matrix,
     inc: Option<&auto::Incoming>,
     pr: &Progress,
-) -> anyhow::Result<SceneResult> {
+) -> anyhow::Result<(SceneResult, Option<crate::reference::radiosity::Solution>)> {
     let t0 = Instant::now();
     let engine = ctx.engine;
     let grid = methods::grid(spec, cfg.spacing);
@@ -67,12 +67,13 @@ pub(super) fn run_scene(
     };
     pr.done();
 
-    let radiosity = match cfg.radiosity_h {
+    let (radiosity, solution) = match cfg.radiosity_h {
         Some(h) => {
             pr.step(format!("{key}: radiosity reference"));
-            Some(radiosity_reference(ctx, spec, &grid, &values, h)?)
+            let (r, s) = radiosity_reference(ctx, spec, &grid, &values, h)?;
+            (Some(r), Some(s))
         }
-        None => None,
+        None => (None, None),
     };
     let rad_values: Option<Vec<f64>> = radiosity.as_ref().map(|r| r.values.clone());
 
@@ -236,7 +237,7 @@ pub(super) fn run_scene(
         .filter(|r| r.method == "upstream-workaround")
         .max_by(|a, b| a.wall_s.total_cmp(&b.wall_s))
         .map(|r| (r.mean_rel_err, r.rmse_rel));
-    Ok(SceneResult {
+    Ok((SceneResult {
         key: key.into(),
         label: spec.label.clone(),
         grid_points: values.len(),
@@ -247,7 +248,7 @@ pub(super) fn run_scene(
         workaround_bias,
         radiosity,
         seconds: t0.elapsed().as_secs_f64(),
-    })
+    }, solution))
 }
 
 
@@ -285,19 +286,19 @@ pub(super) fn ratios(rows: &[Row]) -> Vec<Ratio> {
 }
 
 /// The radiosity solution of the scene's box room at the grid's sensors (lux).
-fn radiosity_reference(ctx: &Ctx, spec: &SceneSpec, grid: &crate::scene::Grid, bsdf_ref: &[f64], h: f64) -> anyhow::Result<RadiosityRef> {
-    let ((values, _), c) = metrics::measure(|| -> anyhow::Result<(Vec<f64>, ())> {
+fn radiosity_reference(ctx: &Ctx, spec: &SceneSpec, grid: &crate::scene::Grid, bsdf_ref: &[f64], h: f64) -> anyhow::Result<(RadiosityRef, crate::reference::radiosity::Solution)> {
+    let ((values, sol), c) = metrics::measure(|| -> anyhow::Result<(Vec<f64>, crate::reference::radiosity::Solution)> {
         let m = crate::reference::direct::front_matrix(ctx.xml(OutputBasis::Epfl)?)?;
         let em = super::pictures::emitters(ctx.engine, spec, &m)?;
         let sol = super::pictures::solve_room(spec, &em, h)?;
-        Ok((grid.points().iter().map(|&p| crate::picture::EFFICACY * sol.irradiance(p, grid.normal)).collect(), ()))
+        Ok((grid.points().iter().map(|&p| crate::picture::EFFICACY * sol.irradiance(p, grid.normal)).collect(), sol))
     })?;
-    Ok(RadiosityRef {
+    Ok((RadiosityRef {
         h,
         wall_s: c.wall_s,
         mean_lux: metrics::mean(&values),
         bsdf_reference_rmse: metrics::rmse_rel(bsdf_ref, &values),
         bsdf_reference_mean_err: metrics::mean_rel_err(bsdf_ref, &values),
         values,
-    })
+    }, sol))
 }

@@ -171,8 +171,8 @@ impl Rays {
     }
 }
 
-/// `f` over the rows, on `threads` threads, rows back in order and concatenated.
-fn par_rows<T: Send>(rows: &[usize], threads: usize, f: impl Fn(usize) -> Vec<T> + Sync) -> Vec<T> {
+/// `f` over the rows (or any items), on `threads` threads, back in order and concatenated.
+pub(crate) fn par_rows<T: Send>(rows: &[usize], threads: usize, f: impl Fn(usize) -> Vec<T> + Sync) -> Vec<T> {
     let chunk = rows.len().div_ceil(threads.max(1)).max(1);
     let parts: Vec<Vec<T>> = std::thread::scope(|s| {
         let hs: Vec<_> = rows.chunks(chunk).map(|c| s.spawn(|| c.iter().flat_map(|&j| f(j)).collect::<Vec<T>>())).collect();

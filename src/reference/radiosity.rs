@@ -115,7 +115,6 @@ pub fn solve(room: &BoxRoom, emitters: &[Emitter], h: f64, tol_direct: f64) -> R
         let (na, nb) = (n[f.ta], n[f.tb]);
         let normal = face_normal(f);
         let mut r = vec![base; na * nb];
-        let mut e = vec![0.0; na * nb];
         for ia in 0..na {
             for ib in 0..nb {
                 let k = ia * nb + ib;
@@ -130,14 +129,15 @@ pub fn solve(room: &BoxRoom, emitters: &[Emitter], h: f64, tol_direct: f64) -> R
                         / ((x1 - x0) * (z1 - z0));
                     r[k] = base * (1.0 - cov.min(1.0));
                 }
-                let mut ek = 0.0;
-                for em in emitters {
-                    ek += cell_average(em, &rect, normal, tol_direct, 3);
-                    ek += beam_average(em, &rect, normal);
-                }
-                e[k] = ek;
             }
         }
+        // The windows' light per cell, the costly part: on every core.
+        let ks: Vec<usize> = (0..na * nb).collect();
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(8);
+        let e = super::picture::par_rows(&ks, threads, |k| {
+            let rect = cell_rect(f, k / nb, k % nb, room.size, cell);
+            vec![emitters.iter().map(|em| cell_average(em, &rect, normal, tol_direct, 3) + beam_average(em, &rect, normal)).sum::<f64>()]
+        });
         rho.push(r);
         direct.push(e);
     }
