@@ -90,9 +90,9 @@ pub struct Balance {
     pub error: f64,
 }
 
-/// Solves the room with cells of about `h` metres. The direct light at each cell centre is
-/// the view-factor integral to `tol_direct` (relative; 1e-3 is plenty: the cells' errors do not add up),
-/// with the beam of plain glazing averaged over 4 × 4 points of the cell.
+/// Solves the room with cells of about `h` metres. The windows' direct light on each cell is
+/// its average over the cell to about `tol_direct` (relative; 1e-3 conserves the windows' flux
+/// to 2e-5 in the office), the beam of plain glazing exactly (its footprint on the cell).
 pub fn solve(room: &BoxRoom, emitters: &[Emitter], h: f64, tol_direct: f64) -> Result<Solution, Error> {
     if !(h > 0.0) || room.size.iter().any(|d| !(*d > 0.0)) {
         return Err(Error::Room(format!("cell size {h} and room size {:?} must be positive", room.size)));
