@@ -100,6 +100,25 @@ impl Solution {
         Ok(out)
     }
 
+    /// The parts of the light a pixel's centre ray sees (debugging): the hit point, the
+    /// interreflected light there and each window's direct and beam light.
+    #[doc(hidden)]
+    pub fn pixel_parts(&self, view: &View, xres: usize, yres: usize, i: usize, j: usize) -> Result<(V3, f64, Vec<(f64, f64)>), Error> {
+        let d = Rays::new(view, xres, yres)?.dir(i as f64 + 0.5, j as f64 + 0.5);
+        let size = self.room.size;
+        let (mut t, mut face) = (f64::INFINITY, 0);
+        for a in 0..3 {
+            let (ta, side) = if d[a] > 0.0 { ((size[a] - view.vp[a]) / d[a], 1) } else if d[a] < 0.0 { (-view.vp[a] / d[a], 0) } else { continue };
+            if ta < t {
+                t = ta;
+                face = face_index(a, side);
+            }
+        }
+        let p = add(view.vp, scale(d, t));
+        let n = self.face_normal(face);
+        Ok((p, self.interreflected(p, n), self.emitters.iter().map(|em| (super::radiosity::point_direct(em, p, n, 1e-3), em.beam_irradiance(p, n))).collect()))
+    }
+
     /// Which pixels of the view see a window through their centre.
     pub fn window_mask(&self, view: &View, xres: usize, yres: usize) -> Result<Vec<bool>, Error> {
         let rays = Rays::new(view, xres, yres)?;
@@ -252,5 +271,17 @@ mod tests {
             checked += 1;
         }
         assert!(checked >= 3);
+    }
+
+    #[test]
+    fn a_point_on_a_face_does_not_see_that_face() {
+        let sol = solve(&room(0.5), &[emitter()], 0.5, 1e-3).unwrap();
+        // On the floor, the east wall, the ceiling: the same as just off the face (the light
+        // is continuous there), at a cell's centre and on a cell's edge.
+        for (p, n) in [([0.75, 1.25, 0.0], [0.0, 0.0, 1.0]), ([1.0, 1.5, 0.0], [0.0, 0.0, 1.0]), ([2.0, 1.3, 0.7], [-1.0, 0.0, 0.0]), ([1.2, 2.0, 2.5], [0.0, 0.0, -1.0])] {
+            let off = add(p, scale(n, 1e-7));
+            let (a, b) = (sol.interreflected(p, n), sol.interreflected(off, n));
+            assert!(a > 0.0 && (a - b).abs() <= 1e-5 * b, "at {p:?}: {a} on the face, {b} just off it");
+        }
     }
 }

@@ -449,6 +449,12 @@ impl Solution {
         let n = unit(n);
         let mut s = 0.0;
         for (fi, f) in FACES.iter().enumerate() {
+            // A point on a face does not see it (Lambert's formula would give a coplanar cell
+            // around the point the whole hemisphere, or nothing, by rounding).
+            let plane = if f.side == 0 { 0.0 } else { self.room.size[f.axis] };
+            if (p[f.axis] - plane).abs() <= 1e-9 {
+                continue;
+            }
             let (na, nb) = (self.n[f.ta], self.n[f.tb]);
             for ia in 0..na {
                 for ib in 0..nb {
