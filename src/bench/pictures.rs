@@ -166,6 +166,7 @@ pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Op
             let png = format!("{key}_{}_{k}_error.png", method.key());
             write_error_png(r, &pic, &out.join(&png), &format!("{} {label}", method.label()))?;
             let l = pic.luminance();
+            log::progress(&format!("{key} {} {label}: render {:.1} s, mean {:+.2} %, RMS {:.2} %", method.key(), c.wall_s, 100.0 * e.mean_rel_err, 100.0 * e.rmse_rel));
             rows.push(PictureRow {
                 scene: key.into(),
                 method: method.key(),
@@ -186,6 +187,15 @@ pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Op
         let _ = std::fs::remove_dir_all(&dir);
     }
     Ok((reference.unwrap_or_else(|| (Picture::new(0, 0), Vec::new())), rows))
+}
+
+mod log {
+    /// One line per picture on standard error when `CFSRAD_PICTURES_LOG` is set.
+    pub fn progress(s: &str) {
+        if std::env::var_os("CFSRAD_PICTURES_LOG").is_some() {
+            eprintln!("{s}");
+        }
+    }
 }
 
 /// `examples/pictures.rs`: the exact picture of the office or the simple scene and each
@@ -212,7 +222,6 @@ pub fn run_standalone(out: &Path, scene: &str, x: usize, h: f64) -> anyhow::Resu
     let methods = [
         (Method::BsdfMaterial, None),
         (Method::Mkillum { basis: OutputBasis::Epfl, interp: false }, Some(512)),
-        (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: false }, Some(512)),
     ];
     let t = Instant::now();
     let (_, rows) = study(&ctx, &spec, &sol, &methods, x, &out, None)?;

@@ -100,25 +100,6 @@ impl Solution {
         Ok(out)
     }
 
-    /// The parts of the light a pixel's centre ray sees (debugging): the hit point, the
-    /// interreflected light there and each window's direct and beam light.
-    #[doc(hidden)]
-    pub fn pixel_parts(&self, view: &View, xres: usize, yres: usize, i: usize, j: usize) -> Result<(V3, f64, Vec<(f64, f64)>), Error> {
-        let d = Rays::new(view, xres, yres)?.dir(i as f64 + 0.5, j as f64 + 0.5);
-        let size = self.room.size;
-        let (mut t, mut face) = (f64::INFINITY, 0);
-        for a in 0..3 {
-            let (ta, side) = if d[a] > 0.0 { ((size[a] - view.vp[a]) / d[a], 1) } else if d[a] < 0.0 { (-view.vp[a] / d[a], 0) } else { continue };
-            if ta < t {
-                t = ta;
-                face = face_index(a, side);
-            }
-        }
-        let p = add(view.vp, scale(d, t));
-        let n = self.face_normal(face);
-        Ok((p, self.interreflected(p, n), self.emitters.iter().map(|em| (super::radiosity::point_direct(em, p, n, 1e-3), em.beam_irradiance(p, n))).collect()))
-    }
-
     /// Which pixels of the view see a window through their centre.
     pub fn window_mask(&self, view: &View, xres: usize, yres: usize) -> Result<Vec<bool>, Error> {
         let rays = Rays::new(view, xres, yres)?;
