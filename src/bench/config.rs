@@ -96,6 +96,8 @@ pub struct Config {
     /// Cell size (m) of the office's and simple scene's radiosity reference; None: none
     /// (38 s in a release build at 0.25 m, too long for the debug test suite).
     pub radiosity_h: Option<f64>,
+    /// Width of the pictures against the exact picture (0: none; needs `radiosity_h`).
+    pub picture_x: u32,
 }
 
 fn ser_bases<S: serde::Serializer>(v: &[OutputBasis], s: S) -> Result<S::Ok, S::Error> {
@@ -141,6 +143,7 @@ impl Config {
             direct_grid: None,
             grid_ds: None,
             radiosity_h: Some(0.25),
+            picture_x: 256,
         }
     }
 
@@ -183,6 +186,7 @@ impl Config {
             direct_grid: None,
             grid_ds: None,
             radiosity_h: Some(0.25),
+            picture_x: 256,
         }
     }
 
@@ -215,6 +219,7 @@ impl Config {
             direct_grid: None,
             grid_ds: None,
             radiosity_h: None,
+            picture_x: 0,
         }
     }
 }

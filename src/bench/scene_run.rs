@@ -21,7 +21,7 @@ pub(super) fn run_scene(
     epfl: &Matrix,
     inc: Option<&auto::Incoming>,
     pr: &Progress,
-) -> anyhow::Result<SceneResult> {
+) -> anyhow::Result<(SceneResult, Option<crate::reference::radiosity::Solution>)> {
     let t0 = Instant::now();
     let engine = ctx.engine;
     let grid = methods::grid(spec, cfg.spacing);
@@ -67,12 +67,13 @@ pub(super) fn run_scene(
     };
     pr.done();
 
-    let radiosity = match cfg.radiosity_h {
+    let (radiosity, solution) = match cfg.radiosity_h {
         Some(h) => {
             pr.step(format!("{key}: radiosity reference"));
-            Some(radiosity_reference(ctx, spec, &grid, &values, h)?)
+            let (r, s) = radiosity_reference(ctx, spec, &grid, &values, h)?;
+            (Some(r), Some(s))
         }
-        None => None,
+        None => (None, None),
     };
     let rad_values: Option<Vec<f64>> = radiosity.as_ref().map(|r| r.values.clone());
 
@@ -240,7 +241,7 @@ pub(super) fn run_scene(
         .filter(|r| r.method == "upstream-workaround")
         .max_by(|a, b| a.wall_s.total_cmp(&b.wall_s))
         .map(|r| (r.mean_rel_err, r.rmse_rel));
-    Ok(SceneResult {
+    Ok((SceneResult {
         key: key.into(),
         label: spec.label.clone(),
         grid_points: values.len(),
@@ -251,7 +252,7 @@ pub(super) fn run_scene(
         workaround_bias,
         radiosity,
         seconds: t0.elapsed().as_secs_f64(),
-    })
+    }, solution))
 }
 
 
@@ -289,34 +290,19 @@ pub(super) fn ratios(rows: &[Row]) -> Vec<Ratio> {
 }
 
 /// The radiosity solution of the scene's box room at the grid's sensors (lux).
-fn radiosity_reference(ctx: &Ctx, spec: &SceneSpec, grid: &crate::scene::Grid, bsdf_ref: &[f64], h: f64) -> anyhow::Result<RadiosityRef> {
-    use crate::reference::{self as exact, Daylight, SunSpread};
-    let ((values, _), c) = metrics::measure(|| -> anyhow::Result<(Vec<f64>, ())> {
-        let light = match &spec.sky {
-            SkySpec::Gensky(g) => Daylight::parse(&g.run(ctx.engine)?.text, "gensky")?,
-            SkySpec::Text(_) => return Err(anyhow!("the radiosity reference needs a gensky sky")),
-        };
-        let m = exact::direct::front_matrix(ctx.xml(OutputBasis::Epfl)?)?;
-        let mut em = vec![exact::Emitter::matrix_window(exact::Window::new(&spec.upper.vertices(), [0.0, 0.0, 1.0])?, &m, &light, SunSpread::Column)];
-        let mut windows = vec![spec.upper.clone()];
-        if let Some(l) = &spec.lower {
-            let tn = match l.pane {
-                Pane::Glass { transmittance } => crate::scene::glass_transmissivity(transmittance),
-                _ => return Err(anyhow!("the radiosity reference knows plain glass only in the lower window")),
-            };
-            em.push(exact::Emitter::glass_window(exact::Window::new(&l.vertices(), [0.0, 0.0, 1.0])?, tn, &light));
-            windows.push(l.clone());
-        }
-        let room = exact::radiosity::BoxRoom::from_scene(&spec.room, &windows);
-        let sol = exact::radiosity::solve(&room, &em, h, 1e-3)?;
-        Ok((grid.points().iter().map(|&p| crate::picture::EFFICACY * sol.irradiance(p, grid.normal)).collect(), ()))
+fn radiosity_reference(ctx: &Ctx, spec: &SceneSpec, grid: &crate::scene::Grid, bsdf_ref: &[f64], h: f64) -> anyhow::Result<(RadiosityRef, crate::reference::radiosity::Solution)> {
+    let ((values, sol), c) = metrics::measure(|| -> anyhow::Result<(Vec<f64>, crate::reference::radiosity::Solution)> {
+        let m = crate::reference::direct::front_matrix(ctx.xml(OutputBasis::Epfl)?)?;
+        let em = super::pictures::emitters(ctx.engine, spec, &m)?;
+        let sol = super::pictures::solve_room(spec, &em, h)?;
+        Ok((grid.points().iter().map(|&p| crate::picture::EFFICACY * sol.irradiance(p, grid.normal)).collect(), sol))
     })?;
-    Ok(RadiosityRef {
+    Ok((RadiosityRef {
         h,
         wall_s: c.wall_s,
         mean_lux: metrics::mean(&values),
         bsdf_reference_rmse: metrics::rmse_rel(bsdf_ref, &values),
         bsdf_reference_mean_err: metrics::mean_rel_err(bsdf_ref, &values),
         values,
-    })
+    }, sol))
 }
