@@ -221,7 +221,7 @@ pub fn run_standalone(out: &Path, scene: &str, x: usize, h: f64) -> anyhow::Resu
     eprintln!("{scene}: radiosity {:.1} s", t.elapsed().as_secs_f64());
     let methods = [
         (Method::BsdfMaterial, None),
-        (Method::Mkillum { basis: OutputBasis::Epfl, interp: false }, Some(512)),
+        (Method::Mkillum { basis: OutputBasis::Epfl, interp: false, cell_mean: false }, Some(512)),
     ];
     let t = Instant::now();
     let (_, rows) = study(&ctx, &spec, &sol, &methods, x, &out, None)?;
@@ -251,8 +251,8 @@ fn picture_methods(cfg: &Config) -> Vec<(Method, Option<u32>)> {
     let mid = |l: &[(u32, u32)]| l.get(l.len() / 2).map(|x| x.0);
     vec![
         (Method::BsdfMaterial, None),
-        (Method::Mkillum { basis: OutputBasis::Epfl, interp: false }, mid(&cfg.mk_ladder)),
-        (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: false }, mid(&cfg.mk_ladder)),
+        (Method::Mkillum { basis: OutputBasis::Epfl, interp: false, cell_mean: false }, mid(&cfg.mk_ladder)),
+        (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: false, cell_mean: false }, mid(&cfg.mk_ladder)),
         (Method::Workaround { directions: 145 }, mid(&cfg.workaround_ladder)),
     ]
 }

@@ -42,6 +42,10 @@ pub struct StudyArgs {
     /// renderer samples mkillum's output source; the references keep the default.
     #[arg(long, value_name = "DS")]
     pub ds: Option<f64>,
+    /// The direct part's `-ad` ladder for the BSDF material (comma-separated, e.g.
+    /// 4096,16384,65536,262144), to follow it further down than the default ladder.
+    #[arg(long, value_name = "AD,AD,...", value_delimiter = ',')]
+    pub direct_ads: Vec<u32>,
 }
 
 #[derive(clap::Subcommand, Debug)]
@@ -172,10 +176,17 @@ fn study(a: StudyArgs) -> anyhow::Result<i32> {
         anyhow::ensure!(ds.is_finite() && ds >= 0.0, "--ds {ds}: expected a non-negative number (rtrace -ds)");
         command += &format!(" --ds {ds}");
     }
+    if !a.direct_ads.is_empty() {
+        anyhow::ensure!(a.direct_ads.iter().all(|&ad| ad >= 16), "--direct-ads {:?}: expected -ad values of at least 16", a.direct_ads);
+        command += &format!(" --direct-ads {}", a.direct_ads.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(","));
+    }
     command += &format!(" --out {}", a.out.display());
     let mut config = if a.quick { crate::bench::Config::quick() } else { crate::bench::Config::full() };
     config.direct_grid = a.direct_grid;
     config.grid_ds = a.ds;
+    if !a.direct_ads.is_empty() {
+        config.direct_ads = a.direct_ads.clone();
+    }
     let opts = crate::bench::Options {
         config,
         out: a.out.clone(),
