@@ -304,3 +304,36 @@ fn glow_receiver_needs_one_more_bounce_than_a_light_source() {
 /// 1.010, 1.021, 1.008, 1.007: mean +0.4 %, σ 1.2 %; allowed 3σ. (The glow at -ab 1 is at
 /// 0.84, an order of reflection below.)
 const TOL_BOUNCE: f64 = 0.04;
+
+/// The plain glazing's interreflected sky coefficients carry none of the sensors' direct
+/// view: in the office with black walls, floor and ceiling every path of ≥ 1 reflection is
+/// dark (the glass reflects only black), so every coefficient is exactly 0, while the same
+/// sensors' direct view of the sky through the glazing (-ab 1) is not.
+#[test]
+fn interreflected_sky_has_no_direct_view() {
+    use cfsrad::annual::{dc, office::Office};
+    use cfsrad::basis::{KLEMS_FULL, standard};
+    let engine = cfsrad::engine::Engine::ensure().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let office = Office::leso(1.0);
+    let black = office.room_text().replace("5 0.8 0.8 0.8 0 0", "5 0 0 0 0 0").replace("5 0.6 0.6 0.6 0 0", "5 0 0 0 0 0").replace("5 0.3 0.3 0.3 0 0", "5 0 0 0 0 0");
+    assert!(!black.contains("0.6 0.6 0.6") && black.contains("glass"), "the office's materials changed: update this test");
+    write(d.path(), "room.rad", &black);
+    write(d.path(), "dc.rad", &office.dc_text());
+    write(d.path(), "closed.rad", &office.closed_text());
+    let (oct, closed) = (d.path().join("dc.oct"), d.path().join("closed.oct"));
+    let oc = |extra: &str, out: &Path| cfsrad::radiance::oconv::Oconv::new().input(d.path().join("room.rad")).input(d.path().join(extra)).cwd(d.path()).build(engine, out).unwrap();
+    oc("dc.rad", &oct);
+    oc("closed.rad", &closed);
+    // Front row (0.5 m from the façade, seeing much sky) and one deeper in the room.
+    let sensors = [[1.725, 0.5, 0.8, 0.0, 0.0, 1.0], [1.725, 2.0, 0.8, 0.0, 0.0, 1.0]];
+    let ind = dc::sky_indirect(engine, &oct, &closed, d.path(), &sensors, 1, 3, 1024).unwrap();
+    let dir = dc::sensor_matrices(engine, &oct, d.path(), &sensors, &standard(KLEMS_FULL), 1, 1, 1024).unwrap();
+    for s in 0..sensors.len() {
+        let seen: f64 = (0..dir.sky.cols).map(|p| dir.sky.at(s, p) as f64).sum();
+        assert!(seen > 0.01, "sensor {s} should see the sky through the glazing: {seen}");
+        for p in 0..ind.cols {
+            assert_eq!(ind.at(s, p), 0.0, "sensor {s}, patch {p}: interreflected coefficient in a black room");
+        }
+    }
+}

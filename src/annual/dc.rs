@@ -260,3 +260,83 @@ pub fn sun_through_glazing(
     }
     Ok(m)
 }
+
+/// `k` stratified directions, cosine-weighted about the unit normal `n`.
+fn cosine_directions(n: [f64; 3], k: usize, rng: &mut impl Rng) -> Vec<[f64; 3]> {
+    let a = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let cross = |p: [f64; 3], q: [f64; 3]| [p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]];
+    let t = cross(n, a);
+    let tl = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+    let t = t.map(|x| x / tl);
+    let b = cross(n, t);
+    let side = (k as f64).sqrt().ceil() as usize;
+    let mut out = Vec::with_capacity(k);
+    for i in 0..k {
+        let (u, v) = (((i % side) as f64 + rng.r#gen::<f64>()) / side as f64, ((i / side) as f64 + rng.r#gen::<f64>()) / k.div_ceil(side) as f64);
+        let (r, phi) = (u.sqrt(), std::f64::consts::TAU * v);
+        let (x, y, z) = (r * phi.cos(), r * phi.sin(), (1.0 - u).max(0.0).sqrt());
+        out.push([0, 1, 2].map(|c| x * t[c] + y * b[c] + z * n[c]));
+    }
+    out
+}
+
+/// The plain glazing's sky coefficients without the sensors' direct view (sensor ← Reinhart
+/// patch, ≥ 1 reflection): the sensor's own first level is sampled here, `k` cosine-weighted
+/// rays per sensor, and the rays that reach the sky straight through the glazing (rtrace
+/// `-ab 0` in `closed`, the sky a glow of radiance 1) are dropped (zero rays, counted by
+/// `-c k`); the rest go to rcontrib in radiance mode at `-ab ab − 1`, E = π · mean L. So the
+/// sun's interreflected part carries no Monte Carlo estimate of its large direct view (the
+/// exact direct sun is `sun_through_glazing`'s).
+#[allow(clippy::too_many_arguments)]
+pub fn sky_indirect(
+    engine: &Engine,
+    octree: &Path,
+    closed: &Path,
+    cwd: &Path,
+    sensors: &[[f64; 6]],
+    mf: u32,
+    ab: u32,
+    k: usize,
+) -> anyhow::Result<Mat> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+    let dirs: Vec<Vec<[f64; 3]>> = sensors.iter().map(|s| cosine_directions([s[3], s[4], s[5]], k, &mut rng)).collect();
+    let rays: Vec<Ray> = sensors.iter().zip(&dirs).flat_map(|(s, d)| d.iter().map(move |d| Ray::new([s[0], s[1], s[2]], *d))).collect();
+    let seen = Rtrace::new(closed)
+        .options(crate::radiance::RenderOptions { ab: Some(0), ..Default::default() })
+        .cwd(cwd)
+        .run(engine, &rays)
+        .context("rtrace for the sensors' direct view of the sky through the glazing")?;
+    let mut input = String::with_capacity(rays.len() * 60);
+    for (r, c) in rays.iter().zip(&seen) {
+        if c.iter().any(|&x| x > 1e-6) {
+            input.push_str("0 0 0 0 0 0\n");
+        } else {
+            input.push_str(&format!("{} {} {} {} {} {}\n", r.org[0], r.org[1], r.org[2], r.dir[0], r.dir[1], r.dir[2]));
+        }
+    }
+    let out = Run::new(engine, "rcontrib")
+        .args(["-h", "-faf", "-u-", "-I-", "-ab"])
+        .arg(ab.saturating_sub(1).to_string())
+        .args(["-ad", "4", "-lw", "1e-5", "-c"])
+        .arg(k.to_string())
+        .args(reinhart_args(mf))
+        .arg(octree)
+        .cwd(cwd)
+        .output(Some(input.as_bytes()))
+        .context("rcontrib for the plain glazing's interreflected sky coefficients")?;
+    let np = super::sky::reinhart_patches(mf);
+    let v = floats(&out.stdout);
+    if v.len() != sensors.len() * np * 3 {
+        bail!("rcontrib wrote {} floats, expected {} sensors × {np} × 3: {}", v.len(), sensors.len(), out.stderr.trim());
+    }
+    let mut m = Mat::zeros(sensors.len(), np);
+    // rcontrib -c k writes the mean over its k rays (the zero rays included).
+    let w = std::f32::consts::PI;
+    for s in 0..sensors.len() {
+        for p in 0..np {
+            let c = &v[(s * np + p) * 3..][..3];
+            m.set(s, p, w * (0.265 * c[0] + 0.670 * c[1] + 0.065 * c[2]));
+        }
+    }
+    Ok(m)
+}

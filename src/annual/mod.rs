@@ -259,7 +259,10 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
             k += 1;
         }
     }
-    let c_indirect = Mat { rows: ns, cols: np, v: smv.sky.v.iter().zip(&smd.sky.v).map(|(a, b)| (a - b).max(0.0)).collect() };
+    // Sampled apart from the direct view (not C − C_dir of two independent runs, whose
+    // difference of two noisy estimates of the sun patch's direct view, times d_h, was the
+    // front row's error: issue 15).
+    let c_indirect = dc::sky_indirect(engine, &oct, &oct_closed, &work, &sensors, st.mf, st.v_ab, st.ad as usize)?;
     // Plain glazing per method: smeared sun (three-phase), exact direct sun (the others).
     let plain_smeared = add(&timestep::product(&sm.sky, &sky_s_m), &timestep::product(&smv.sky, &sky_d_m));
     let plain_exact = add(&add(&timestep::product(&sm.sky, &sky_s_m), &timestep::product(&c_indirect, &sky_d_m)), &plain_sun);
@@ -285,7 +288,6 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         d_ours = d.clone();
         let esun = sun_columns(&t.cols, &suns, &visible);
         esun_all = esun.clone();
-        // One product for the year: [V·T·D + C | V·T | C] · [s; e_sun; d].
         // One product for the year: [V·T·D + C | V·T | C − C_direct] · [s; e_sun; d], plus the
         // sun straight through the plain glazing.
         let a = timestep::hcat(&[&add(&vtd, &sm.sky), &vt, &c_indirect]);

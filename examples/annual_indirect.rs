@@ -1,0 +1,34 @@
+//! Study (issue 15): the plain glazing's interreflected sky coefficients, the old way
+//! (C at -ab 7 − C at -ab 1, two independent runs) against `dc::sky_indirect`, in a finished
+//! `cfsrad annual` run's work directory: `cargo run --release --example annual_indirect -- DIR/work`.
+use cfsrad::annual::dc;
+use cfsrad::annual::office::Office;
+
+fn main() -> anyhow::Result<()> {
+    let work = std::path::PathBuf::from(std::env::args().nth(1).expect("work dir"));
+    let engine = cfsrad::engine::Engine::ensure()?;
+    let sensors = Office::leso(0.5).sensors();
+    let rows = cfsrad::basis::standard(cfsrad::basis::KLEMS_FULL);
+    let pick: Vec<usize> = std::env::args().nth(2).map(|s| s.split(',').map(|x| x.parse().unwrap()).collect()).unwrap_or(vec![2, 4, 12, 30]);
+    let sel: Vec<[f64; 6]> = pick.iter().map(|&i| sensors[i]).collect();
+    let ab7 = dc::sensor_matrices(engine, &work.join("dc.oct"), &work, &sel, &rows, 1, 7, 8192)?;
+    let ab1 = dc::sensor_matrices(engine, &work.join("dc.oct"), &work, &sel, &rows, 1, 1, 8192)?;
+    let t = std::time::Instant::now();
+    let new = dc::sky_indirect(engine, &work.join("dc.oct"), &work.join("closed.oct"), &work, &sel, 1, 7, 8192)?;
+    eprintln!("sky_indirect {:.2} s for {} sensors", t.elapsed().as_secs_f64(), sel.len());
+    for (j, &s) in pick.iter().enumerate() {
+        let (mut so, mut sn, mut sd) = (0.0, 0.0, 0.0);
+        for p in 0..new.cols {
+            so += (ab7.sky.at(j, p) - ab1.sky.at(j, p)).max(0.0);
+            sn += new.at(j, p);
+            sd += ab1.sky.at(j, p);
+        }
+        println!("sensor {s} {:?}: sum over patches old {so:.4} new {sn:.4} (direct {sd:.4}, ab7 total {:.4})", &sensors[s][..3], sd + so);
+        let mut idx: Vec<usize> = (0..new.cols).collect();
+        idx.sort_by(|&a, &b| ab1.sky.at(j, b).partial_cmp(&ab1.sky.at(j, a)).unwrap());
+        for &p in idx.iter().take(6) {
+            println!("  patch {p}: direct {:.5} ab7 {:.5} old {:.5} new {:.5}", ab1.sky.at(j, p), ab7.sky.at(j, p), (ab7.sky.at(j, p) - ab1.sky.at(j, p)).max(0.0), new.at(j, p));
+        }
+    }
+    Ok(())
+}
