@@ -288,7 +288,7 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
         d_ours = d.clone();
         let esun = sun_columns(&t.cols, &suns, &visible);
         esun_all = esun.clone();
-        // One product for the year: [V·T·D + C | V·T | C − C_direct] · [s; e_sun; d], plus the
+        // One product for the year: [V·T·D + C | V·T | C_ind] · [s; e_sun; d], plus the
         // sun straight through the plain glazing.
         let a = timestep::hcat(&[&add(&vtd, &sm.sky), &vt, &c_indirect]);
         let b = timestep::vcat(&[&sky_s_m, &esun, &sky_d_m]);
