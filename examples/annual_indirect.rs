@@ -14,16 +14,17 @@ fn main() -> anyhow::Result<()> {
     let ab7 = dc::sensor_matrices(engine, &work.join("dc.oct"), &work, &sel, &rows, 1, 7, 8192)?;
     let ab1 = dc::sensor_matrices(engine, &work.join("dc.oct"), &work, &sel, &rows, 1, 1, 8192)?;
     let t = std::time::Instant::now();
-    let new = dc::sky_indirect(engine, &work.join("dc.oct"), &work.join("closed.oct"), &work, &sel, 1, 7, 8192)?;
+    let new = dc::sky_indirect(engine, &work.join("dc.oct"), &work.join("closed.oct"), &work, &sel, 1, std::env::var("AB").map(|s| s.parse().unwrap()).unwrap_or(7), 8192)?;
     eprintln!("sky_indirect {:.2} s for {} sensors", t.elapsed().as_secs_f64(), sel.len());
     for (j, &s) in pick.iter().enumerate() {
-        let (mut so, mut sn, mut sd) = (0.0, 0.0, 0.0);
+        let (mut so, mut sn, mut sd, mut su) = (0.0, 0.0, 0.0, 0.0);
         for p in 0..new.cols {
             so += (ab7.sky.at(j, p) - ab1.sky.at(j, p)).max(0.0);
+            su += ab7.sky.at(j, p) - ab1.sky.at(j, p);
             sn += new.at(j, p);
             sd += ab1.sky.at(j, p);
         }
-        println!("sensor {s} {:?}: sum over patches old {so:.4} new {sn:.4} (direct {sd:.4}, ab7 total {:.4})", &sensors[s][..3], sd + so);
+        println!("sensor {s} {:?}: sum over patches old {so:.4} (unclipped {su:.4}) new {sn:.4} (direct {sd:.4}, ab7 total {:.4})", &sensors[s][..3], sd + so);
         let mut idx: Vec<usize> = (0..new.cols).collect();
         idx.sort_by(|&a, &b| ab1.sky.at(j, b).partial_cmp(&ab1.sky.at(j, a)).unwrap());
         for &p in idx.iter().take(6) {

@@ -281,12 +281,13 @@ fn cosine_directions(n: [f64; 3], k: usize, rng: &mut impl Rng) -> Vec<[f64; 3]>
 }
 
 /// The plain glazing's sky coefficients without the sensors' direct view (sensor ← Reinhart
-/// patch, ≥ 1 reflection): the sensor's own first level is sampled here, `k` cosine-weighted
-/// rays per sensor, and the rays that reach the sky straight through the glazing (rtrace
-/// `-ab 0` in `closed`, the sky a glow of radiance 1) are dropped (zero rays, counted by
-/// `-c k`); the rest go to rcontrib in radiance mode at `-ab ab − 1`, E = π · mean L. So the
-/// sun's interreflected part carries no Monte Carlo estimate of its large direct view (the
-/// exact direct sun is `sun_through_glazing`'s).
+/// patch, ≥ 1 reflection). The sensor's own first level is sampled here: `k` cosine-weighted
+/// rays per sensor, traced twice by rcontrib in radiance mode with the same rays: in
+/// `octree` at `-ab ab − 1` (everything: E = π · mean L), and in `closed` (the CFS opening
+/// black) at `-ab 0`, where only the sky seen straight through the glazing counts. The glass
+/// passes a ray deterministically, so that direct part is the same number in both runs and
+/// the difference is the reflected light alone, with no Monte Carlo estimate of the direct
+/// view in it (the exact direct sun is `sun_through_glazing`'s).
 #[allow(clippy::too_many_arguments)]
 pub fn sky_indirect(
     engine: &Engine,
@@ -299,43 +300,40 @@ pub fn sky_indirect(
     k: usize,
 ) -> anyhow::Result<Mat> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
-    let dirs: Vec<Vec<[f64; 3]>> = sensors.iter().map(|s| cosine_directions([s[3], s[4], s[5]], k, &mut rng)).collect();
-    let rays: Vec<Ray> = sensors.iter().zip(&dirs).flat_map(|(s, d)| d.iter().map(move |d| Ray::new([s[0], s[1], s[2]], *d))).collect();
-    let seen = Rtrace::new(closed)
-        .options(crate::radiance::RenderOptions { ab: Some(0), ..Default::default() })
-        .cwd(cwd)
-        .run(engine, &rays)
-        .context("rtrace for the sensors' direct view of the sky through the glazing")?;
-    let mut input = String::with_capacity(rays.len() * 60);
-    for (r, c) in rays.iter().zip(&seen) {
-        if c.iter().any(|&x| x > 1e-6) {
-            input.push_str("0 0 0 0 0 0\n");
-        } else {
-            input.push_str(&format!("{} {} {} {} {} {}\n", r.org[0], r.org[1], r.org[2], r.dir[0], r.dir[1], r.dir[2]));
+    let mut input = String::with_capacity(sensors.len() * k * 60);
+    for s in sensors {
+        for d in cosine_directions([s[3], s[4], s[5]], k, &mut rng) {
+            input.push_str(&format!("{} {} {} {} {} {}\n", s[0], s[1], s[2], d[0], d[1], d[2]));
         }
     }
-    let out = Run::new(engine, "rcontrib")
-        .args(["-h", "-faf", "-u-", "-I-", "-ab"])
-        .arg(ab.saturating_sub(1).to_string())
-        .args(["-ad", "4", "-lw", "1e-5", "-c"])
-        .arg(k.to_string())
-        .args(reinhart_args(mf))
-        .arg(octree)
-        .cwd(cwd)
-        .output(Some(input.as_bytes()))
-        .context("rcontrib for the plain glazing's interreflected sky coefficients")?;
     let np = super::sky::reinhart_patches(mf);
-    let v = floats(&out.stdout);
-    if v.len() != sensors.len() * np * 3 {
-        bail!("rcontrib wrote {} floats, expected {} sensors × {np} × 3: {}", v.len(), sensors.len(), out.stderr.trim());
-    }
+    let run = |oct: &Path, ab: u32, what: &str| -> anyhow::Result<Vec<f32>> {
+        let out = Run::new(engine, "rcontrib")
+            .args(["-h", "-faf", "-u-", "-I-", "-ab"])
+            .arg(ab.to_string())
+            .args(["-ad", "4", "-lw", "1e-5", "-c"])
+            .arg(k.to_string())
+            .args(reinhart_args(mf))
+            .arg(oct)
+            .cwd(cwd)
+            .output(Some(input.as_bytes()))
+            .with_context(|| format!("rcontrib for the plain glazing's sky coefficients ({what})"))?;
+        let v = floats(&out.stdout);
+        if v.len() != sensors.len() * np * 3 {
+            bail!("rcontrib wrote {} floats ({what}), expected {} sensors × {np} × 3: {}", v.len(), sensors.len(), out.stderr.trim());
+        }
+        Ok(v)
+    };
+    let all = run(octree, ab.saturating_sub(1), "all paths")?;
+    let direct = run(closed, 0, "the direct view")?;
     let mut m = Mat::zeros(sensors.len(), np);
-    // rcontrib -c k writes the mean over its k rays (the zero rays included).
+    // rcontrib -c k writes the mean over its k rays.
     let w = std::f32::consts::PI;
+    let grey = |c: &[f32]| 0.265 * c[0] + 0.670 * c[1] + 0.065 * c[2];
     for s in 0..sensors.len() {
         for p in 0..np {
-            let c = &v[(s * np + p) * 3..][..3];
-            m.set(s, p, w * (0.265 * c[0] + 0.670 * c[1] + 0.065 * c[2]));
+            let at = (s * np + p) * 3;
+            m.set(s, p, (w * (grey(&all[at..at + 3]) - grey(&direct[at..at + 3]))).max(0.0));
         }
     }
     Ok(m)
