@@ -259,9 +259,9 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
             k += 1;
         }
     }
-    // Sampled apart from the direct view (not C − C_dir of two independent runs, whose
-    // difference of two noisy estimates of the sun patch's direct view, times d_h, was the
-    // front row's error: issue 15).
+    // The sun's interreflected coefficients with no estimate of the direct view in them
+    // (`dc::sky_indirect`); C − C_dir of two independent runs differed by the noise of two
+    // estimates of the sun patch's direct view, times d_h: the front row's error (issue 15).
     let c_indirect = dc::sky_indirect(engine, &oct, &oct_closed, &work, &sensors, st.mf, st.v_ab, st.ad as usize)?;
     // Plain glazing per method: smeared sun (three-phase), exact direct sun (the others).
     let plain_smeared = add(&timestep::product(&sm.sky, &sky_s_m), &timestep::product(&smv.sky, &sky_d_m));
