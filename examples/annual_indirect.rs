@@ -5,16 +5,18 @@ use cfsrad::annual::dc;
 use cfsrad::annual::office::Office;
 
 fn main() -> anyhow::Result<()> {
-    let work = std::path::PathBuf::from(std::env::args().nth(1).expect("work dir"));
+    let Some(work) = std::env::args().nth(1).map(std::path::PathBuf::from) else {
+        anyhow::bail!("usage: annual_indirect DIR/work [SENSOR,SENSOR,…] (the work directory of a finished `cfsrad annual --quick` run)");
+    };
     let engine = cfsrad::engine::Engine::ensure()?;
     let sensors = Office::leso(0.5).sensors();
     let rows = cfsrad::basis::standard(cfsrad::basis::KLEMS_FULL);
-    let pick: Vec<usize> = std::env::args().nth(2).map(|s| s.split(',').map(|x| x.parse().unwrap()).collect()).unwrap_or(vec![2, 4, 12, 30]);
+    let pick: Vec<usize> = std::env::args().nth(2).map(|s| s.split(',').map(|x| x.trim().parse::<usize>()).collect::<Result<_, _>>()).transpose()?.unwrap_or(vec![2, 4, 12, 30]);
     let sel: Vec<[f64; 6]> = pick.iter().map(|&i| sensors[i]).collect();
     let ab7 = dc::sensor_matrices(engine, &work.join("dc.oct"), &work, &sel, &rows, 1, 7, 8192)?;
     let ab1 = dc::sensor_matrices(engine, &work.join("dc.oct"), &work, &sel, &rows, 1, 1, 8192)?;
     let t = std::time::Instant::now();
-    let new = dc::sky_indirect(engine, &work.join("dc.oct"), &work.join("closed.oct"), &work, &sel, 1, std::env::var("AB").map(|s| s.parse().unwrap()).unwrap_or(7), 8192)?;
+    let new = dc::sky_indirect(engine, &work.join("dc.oct"), &work.join("closed.oct"), &work, &sel, 1, std::env::var("AB").ok().and_then(|s| s.parse().ok()).unwrap_or(7), 8192)?;
     eprintln!("sky_indirect {:.2} s for {} sensors", t.elapsed().as_secs_f64(), sel.len());
     for (j, &s) in pick.iter().enumerate() {
         let (mut so, mut sn, mut sd, mut su) = (0.0, 0.0, 0.0, 0.0);
