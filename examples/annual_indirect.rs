@@ -29,7 +29,8 @@ fn main() -> anyhow::Result<()> {
         println!("sensor {s} {:?}: sum over patches old {so:.4} (unclipped {su:.4}) new {sn:.4} (direct {sd:.4}, ab7 total {:.4})", &sensors[s][..3], sd + so);
         let mut idx: Vec<usize> = (0..new.cols).collect();
         idx.sort_by(|&a, &b| ab1.sky.at(j, b).partial_cmp(&ab1.sky.at(j, a)).unwrap());
-        for &p in idx.iter().take(6) {
+        let extra: Vec<usize> = std::env::var("PATCHES").ok().map(|v| v.split(',').filter_map(|x| x.trim().parse().ok()).collect()).unwrap_or_default();
+        for &p in idx.iter().take(6).chain(&extra) {
             println!("  patch {p}: direct {:.5} ab7 {:.5} old {:.5} new {:.5}", ab1.sky.at(j, p), ab7.sky.at(j, p), (ab7.sky.at(j, p) - ab1.sky.at(j, p)).max(0.0), new.at(j, p));
         }
     }
