@@ -260,3 +260,81 @@ pub fn sun_through_glazing(
     }
     Ok(m)
 }
+
+/// `k` stratified directions, cosine-weighted about the unit normal `n`.
+fn cosine_directions(n: [f64; 3], k: usize, rng: &mut impl Rng) -> Vec<[f64; 3]> {
+    let a = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let cross = |p: [f64; 3], q: [f64; 3]| [p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]];
+    let t = cross(n, a);
+    let tl = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+    let t = t.map(|x| x / tl);
+    let b = cross(n, t);
+    let side = (k as f64).sqrt().ceil() as usize;
+    let mut out = Vec::with_capacity(k);
+    for i in 0..k {
+        let (u, v) = (((i % side) as f64 + rng.r#gen::<f64>()) / side as f64, ((i / side) as f64 + rng.r#gen::<f64>()) / k.div_ceil(side) as f64);
+        let (r, phi) = (u.sqrt(), std::f64::consts::TAU * v);
+        let (x, y, z) = (r * phi.cos(), r * phi.sin(), (1.0 - u).max(0.0).sqrt());
+        out.push([0, 1, 2].map(|c| x * t[c] + y * b[c] + z * n[c]));
+    }
+    out
+}
+
+/// The plain glazing's sky coefficients without the sensors' direct view (sensor ← Reinhart
+/// patch, ≥ 1 reflection). The sensor's own first level is sampled here: `k` cosine-weighted
+/// rays per sensor, traced twice by rcontrib in radiance mode with the same rays: in
+/// `octree` at `-ab ab − 1` (everything: E = π · mean L), and in `closed` (the CFS opening
+/// black) at `-ab 0`, where only the sky seen straight through the glazing counts. The glass
+/// passes a ray deterministically, so that direct part is the same number in both runs and
+/// the difference is the reflected light alone, with no Monte Carlo estimate of the direct
+/// view in it (the exact direct sun is `sun_through_glazing`'s).
+#[allow(clippy::too_many_arguments)]
+pub fn sky_indirect(
+    engine: &Engine,
+    octree: &Path,
+    closed: &Path,
+    cwd: &Path,
+    sensors: &[[f64; 6]],
+    mf: u32,
+    ab: u32,
+    k: usize,
+) -> anyhow::Result<Mat> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+    let mut input = String::with_capacity(sensors.len() * k * 60);
+    for s in sensors {
+        for d in cosine_directions([s[3], s[4], s[5]], k, &mut rng) {
+            input.push_str(&format!("{} {} {} {} {} {}\n", s[0], s[1], s[2], d[0], d[1], d[2]));
+        }
+    }
+    let np = super::sky::reinhart_patches(mf);
+    let run = |oct: &Path, ab: u32, what: &str| -> anyhow::Result<Vec<f32>> {
+        let out = Run::new(engine, "rcontrib")
+            .args(["-h", "-faf", "-u-", "-I-", "-ab"])
+            .arg(ab.to_string())
+            .args(["-ad", "4", "-lw", "1e-5", "-c"])
+            .arg(k.to_string())
+            .args(reinhart_args(mf))
+            .arg(oct)
+            .cwd(cwd)
+            .output(Some(input.as_bytes()))
+            .with_context(|| format!("rcontrib for the plain glazing's sky coefficients ({what})"))?;
+        let v = floats(&out.stdout);
+        if v.len() != sensors.len() * np * 3 {
+            bail!("rcontrib wrote {} floats ({what}), expected {} sensors × {np} × 3: {}", v.len(), sensors.len(), out.stderr.trim());
+        }
+        Ok(v)
+    };
+    let all = run(octree, ab.saturating_sub(1), "all paths")?;
+    let direct = run(closed, 0, "the direct view")?;
+    let mut m = Mat::zeros(sensors.len(), np);
+    // rcontrib -c k writes the mean over its k rays.
+    let w = std::f32::consts::PI;
+    let grey = |c: &[f32]| 0.265 * c[0] + 0.670 * c[1] + 0.065 * c[2];
+    for s in 0..sensors.len() {
+        for p in 0..np {
+            let at = (s * np + p) * 3;
+            m.set(s, p, (w * (grey(&all[at..at + 3]) - grey(&direct[at..at + 3]))).max(0.0));
+        }
+    }
+    Ok(m)
+}
