@@ -100,6 +100,12 @@ pub(super) fn with_legend(
     font()?;
     let (w, h) = (img.width(), img.height());
     let legend_w = 110u32;
+    // A title wider than the legend column would be cut: it goes under the picture instead.
+    let long_title = fc.title.chars().count() > 14;
+    let caption = match caption {
+        None if long_title => Some(fc.title.as_str()),
+        c => c,
+    };
     let cap_h = if caption.is_some() { 24 } else { 0 };
     let total_w = w + legend_w;
     let total_h = h.max(220) + cap_h;
@@ -120,7 +126,7 @@ pub(super) fn with_legend(
         let bar_top = 40i32;
         let bar_bot = (h.max(220) as i32) - 14;
         let bar_w = 22i32;
-        if !fc.title.is_empty() {
+        if !fc.title.is_empty() && !(long_title && caption == Some(fc.title.as_str())) {
             root.draw(&Text::new(fc.title.clone(), (x0, 6), title_s.clone()))
                 .map_err(|e| draw_err(e.to_string()))?;
         }

@@ -143,4 +143,19 @@ mod tests {
         assert_eq!(nice_ceil(210.0), 250.0);
         assert_ne!(ramp(0.0), ramp(1.0));
     }
+
+    #[test]
+    fn a_long_title_goes_under_the_picture_not_out_of_the_legend() {
+        let img = image::RgbImage::new(64, 64);
+        let scale = Scale { max: 10.0, decades: 0 };
+        let short = FalseColor { title: "exact".into(), ..Default::default() };
+        let long = FalseColor { title: "BSDF material (rtrace -ab 7 -ad 1024)".into(), ..Default::default() };
+        let a = legend::with_legend(&img, &scale, &short, None).unwrap();
+        let b = legend::with_legend(&img, &scale, &long, None).unwrap();
+        // The caption row is added only for the long title.
+        assert_eq!(a.height(), 220);
+        assert_eq!(b.height(), 244);
+        // Something is drawn in the caption row.
+        assert!((0..b.width()).any(|x| (220..244).any(|y| b.get_pixel(x, y).0 != [255, 255, 255])));
+    }
 }
