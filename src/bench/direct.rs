@@ -268,6 +268,7 @@ pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyh
             reference,
             rows,
             ratios,
+            ratios_radiosity: Vec::new(),
             auto: Vec::new(),
             workaround_bias,
             radiosity: None,

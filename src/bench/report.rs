@@ -290,31 +290,15 @@ pub fn html(s: &Study) -> String {
         );
         }
         let _ = writeln!(h, "<p><img src=\"{stem}.png\" alt=\"error against time, {}\"><br><a href=\"{stem}.svg\">{stem}.svg</a></p>", esc(&sc.key));
-        h += "<h3>Time to reach 5 % and 2 % error, as a ratio against the BSDF material of the same run</h3>\n<table><tr><th class=\"l\">method</th><th>5 %: time</th><th>ratio</th><th>2 %: time</th><th>ratio</th></tr>\n";
-        let mut names: Vec<&str> = Vec::new();
-        for q in &sc.ratios {
-            if !names.contains(&q.method.as_str()) {
-                names.push(&q.method);
+        for (title, ratios) in [
+            ("Time to reach 5 % and 2 % error, as a ratio against the BSDF material of the same run", &sc.ratios),
+            ("The same against the radiosity reference (exact up to its mesh)", &sc.ratios_radiosity),
+        ] {
+            if ratios.is_empty() {
+                continue;
             }
+            ratio_table(&mut h, title, ratios);
         }
-        for m in names {
-            let _ = write!(h, "<tr><td class=\"l\">{}</td>", esc(m));
-            for t in [0.05, 0.02] {
-                match sc.ratios.iter().find(|q| q.method == m && q.target == t) {
-                    Some(q) => {
-                        let _ = write!(
-                            h,
-                            "<td>{}</td><td>{}</td>",
-                            q.seconds.map(|x| format!("{x:.2} s ({})", q.how.unwrap_or(""))).unwrap_or("not reached".into()),
-                            q.ratio.map(|x| format!("{x:.2}")).unwrap_or("–".into())
-                        );
-                    }
-                    None => h += "<td>–</td><td>–</td>",
-                }
-            }
-            h += "</tr>\n";
-        }
-        h += "</table>\n<p>Times between measured settings are interpolated log–log; \"at most\": the cheapest setting already reaches the target. A target below the reference's noise cannot be judged.</p>\n";
         if let Some((b, e)) = sc.workaround_bias {
             let _ = writeln!(h, "<p><b>Upstream workaround</b> (BSDF-material pane 5 mm outside a void surface, upstream mkillum d=145): at its most converged setting the mean work-plane illuminance is off by <b>{}</b> (RMS {}).</p>", pct(b), pct(e));
         }
@@ -405,4 +389,33 @@ pub fn html(s: &Study) -> String {
     h += "<h2>Not compared</h2>\n<p>The paper's earlier approach for sharp devices (a two-peak <code>prism2</code> approximation) is not in the chart: prism2 models two specular redirections with fixed fractions, and the Lumitop-like sample is 25–100 % diffuse with a 10° lobe; a prism2 fit would leave out most of its light, so any time it saved would be bought with an error the chart cannot show honestly.</p>\n";
     h += "<p><small>Data: <a href=\"results.json\">results.json</a> (one row per method and setting), <a href=\"study.json\">study.json</a> (everything).</small></p>\n</body></html>\n";
     h
+}
+
+/// One table of times to 5 % / 2 % and their ratios to the BSDF material.
+fn ratio_table(h: &mut String, title: &str, ratios: &[super::results::Ratio]) {
+    let _ = write!(h, "<h3>{title}</h3>\n<table><tr><th class=\"l\">method</th><th>5 %: time</th><th>ratio</th><th>2 %: time</th><th>ratio</th></tr>\n");
+    let mut names: Vec<&str> = Vec::new();
+    for q in ratios {
+        if !names.contains(&q.method.as_str()) {
+            names.push(&q.method);
+        }
+    }
+    for m in names {
+        let _ = write!(h, "<tr><td class=\"l\">{}</td>", esc(m));
+        for t in [0.05, 0.02] {
+            match ratios.iter().find(|q| q.method == m && q.target == t) {
+                Some(q) => {
+                    let _ = write!(
+                        h,
+                        "<td>{}</td><td>{}</td>",
+                        q.seconds.map(|x| format!("{x:.2} s ({})", q.how.unwrap_or(""))).unwrap_or("not reached".into()),
+                        q.ratio.map(|x| format!("{x:.2}")).unwrap_or("–".into())
+                    );
+                }
+                None => *h += "<td>–</td><td>–</td>",
+            }
+        }
+        *h += "</tr>\n";
+    }
+    *h += "</table>\n<p>Times between measured settings are interpolated log–log; \"at most\": the cheapest setting already reaches the target. A target below the reference's noise cannot be judged.</p>\n";
 }

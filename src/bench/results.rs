@@ -115,6 +115,8 @@ pub struct SceneResult {
     pub reference: Reference,
     pub rows: Vec<Row>,
     pub ratios: Vec<Ratio>,
+    /// The same against the radiosity reference (the scenes that have one).
+    pub ratios_radiosity: Vec<Ratio>,
     pub auto: Vec<auto::Decision>,
     /// The workaround's bias: its signed mean error at its most converged setting, and that
     /// setting's RMS error.
@@ -169,8 +171,9 @@ pub fn summary_text(s: &Study) -> String {
                 let _ = writeln!(t, "  {:<22} {:<18} against radiosity: rmse {:>6.2} %  mean {:>+6.2} %", "", "", 100.0 * a, 100.0 * b);
             }
         }
-        for q in &sc.ratios {
-            let _ = writeln!(t, "  time to {:.0} %: {:<22} {}", q.target * 100.0, q.method, match (q.seconds, q.ratio) {
+        let against = |q: &Ratio| if sc.ratios_radiosity.iter().any(|x| std::ptr::eq(x, q)) { " (vs radiosity)" } else { "" };
+        for q in sc.ratios.iter().chain(&sc.ratios_radiosity) {
+            let _ = writeln!(t, "  time to {:.0} %{}: {:<22} {}", q.target * 100.0, against(q), q.method, match (q.seconds, q.ratio) {
                 (Some(x), Some(r)) => format!("{x:.2} s ({}), {r:.2} × BSDF material", q.how.unwrap_or("")),
                 (Some(x), None) => format!("{x:.2} s ({}), BSDF material did not reach it", q.how.unwrap_or("")),
                 _ => "not reached".into(),

@@ -235,6 +235,7 @@ pub(super) fn run_scene(
     for i in metrics::pareto_front(&pts) {
         rows[i].pareto = true;
     }
+    let ratios_radiosity = ratios_radiosity(&rows);
     let ratios = ratios(&rows);
     let workaround_bias = rows
         .iter()
@@ -248,6 +249,7 @@ pub(super) fn run_scene(
         reference,
         rows,
         ratios,
+        ratios_radiosity,
         auto: decisions,
         workaround_bias,
         radiosity,
@@ -259,6 +261,18 @@ pub(super) fn run_scene(
 /// Time to 5 % and 2 % RMS error per method, and its ratio to the BSDF material's in the same
 /// run.
 pub(super) fn ratios(rows: &[Row]) -> Vec<Ratio> {
+    ratios_by(rows, |r| Some(r.rmse_rel))
+}
+
+/// The same against the radiosity reference (rows without that figure left out).
+pub(super) fn ratios_radiosity(rows: &[Row]) -> Vec<Ratio> {
+    if rows.iter().all(|r| r.rmse_rel_radiosity.is_none()) {
+        return Vec::new();
+    }
+    ratios_by(rows, |r| r.rmse_rel_radiosity)
+}
+
+fn ratios_by(rows: &[Row], err: impl Fn(&Row) -> Option<f64>) -> Vec<Ratio> {
     let mut ratios = Vec::new();
     let mut names: Vec<String> = Vec::new();
     for r in rows {
@@ -268,7 +282,7 @@ pub(super) fn ratios(rows: &[Row]) -> Vec<Ratio> {
     }
     for &target in &[0.05, 0.02] {
         let tte = |m: &str| -> Option<TimeToError> {
-            let s: Vec<(f64, f64)> = rows.iter().filter(|r| r.method == m).map(|r| (r.wall_s, r.rmse_rel)).collect();
+            let s: Vec<(f64, f64)> = rows.iter().filter(|r| r.method == m).filter_map(|r| err(r).map(|e| (r.wall_s, e))).collect();
             metrics::time_to_error(&s, target)
         };
         let base = tte("bsdf-material");
