@@ -278,24 +278,9 @@ pub(super) fn for_scene(ctx: &Ctx, cfg: &Config, spec: &SceneSpec, sol: &Solutio
         pr.done();
     }
     let pic = reference.map(|r| r.0).unwrap_or_else(|| Picture::new(0, 0));
-    let mut ratios = Vec::new();
-    for &target in &[0.05, 0.10] {
-        let tte = |m: &str| metrics::time_to_error(&rows.iter().filter(|r| r.method == m).map(|r| (r.wall_s, r.picture_rmse_rel)).collect::<Vec<_>>(), target);
-        let base = tte("bsdf-material");
-        for (m, _) in picture_methods(cfg) {
-            let t = tte(&m.key());
-            ratios.push(Ratio {
-                method: m.key(),
-                target,
-                seconds: t.map(|t| t.seconds),
-                how: t.map(|t| t.how),
-                ratio: match (t, base) {
-                    (Some(t), Some(b)) => Some(t.seconds / b.seconds),
-                    _ => None,
-                },
-            });
-        }
-    }
+    let points: Vec<(&str, f64, Option<f64>)> = rows.iter().map(|r| (r.method.as_str(), r.wall_s, Some(r.picture_rmse_rel))).collect();
+    let names: Vec<String> = picture_methods(cfg).iter().map(|(m, _)| m.key()).collect();
+    let ratios = super::scene_run::time_ratios(&points, &names, &[0.05, 0.10]);
     Ok(ScenePictures {
         scene: spec.key.into(),
         width: pic.width,

@@ -273,20 +273,27 @@ pub(super) fn ratios_radiosity(rows: &[Row]) -> Vec<Ratio> {
 }
 
 fn ratios_by(rows: &[Row], err: impl Fn(&Row) -> Option<f64>) -> Vec<Ratio> {
-    let mut ratios = Vec::new();
     let mut names: Vec<String> = Vec::new();
     for r in rows {
         if !names.contains(&r.method) && r.method != "auto" {
             names.push(r.method.clone());
         }
     }
-    for &target in &[0.05, 0.02] {
+    let points: Vec<(&str, f64, Option<f64>)> = rows.iter().map(|r| (r.method.as_str(), r.wall_s, err(r))).collect();
+    time_ratios(&points, &names, &[0.05, 0.02])
+}
+
+/// Per target and method: the time to reach the target from (method, seconds, error)
+/// points, and its ratio to the BSDF material's.
+pub(super) fn time_ratios(points: &[(&str, f64, Option<f64>)], methods: &[String], targets: &[f64]) -> Vec<Ratio> {
+    let mut ratios = Vec::new();
+    for &target in targets {
         let tte = |m: &str| -> Option<TimeToError> {
-            let s: Vec<(f64, f64)> = rows.iter().filter(|r| r.method == m).filter_map(|r| err(r).map(|e| (r.wall_s, e))).collect();
+            let s: Vec<(f64, f64)> = points.iter().filter(|p| p.0 == m).filter_map(|p| p.2.map(|e| (p.1, e))).collect();
             metrics::time_to_error(&s, target)
         };
         let base = tte("bsdf-material");
-        for m in &names {
+        for m in methods {
             let t = tte(m);
             ratios.push(Ratio {
                 method: m.clone(),

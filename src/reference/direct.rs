@@ -22,7 +22,7 @@ use super::{Error, V3, add, cross, dot, norm, scale, sub, unit};
 use crate::basis::Basis;
 use crate::bsdf::{self, Direction, Matrix, Wavelength};
 use crate::mkillum::geometry::Frame;
-use crate::radiance::rpict::{View, ViewType};
+use crate::radiance::rpict::View;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -480,16 +480,7 @@ impl Emitter {
     /// the pixel's ray crosses it from the room side, 0 elsewhere. Pass the resolution the
     /// picture really has (rpict shrinks one side to keep the view's aspect).
     pub fn picture(&self, view: &View, xres: usize, yres: usize, ss: usize) -> Result<Vec<f64>, Error> {
-        if view.vtype != ViewType::Perspective {
-            return Err(Error::Window("only perspective views (-vtv) are supported".into()));
-        }
-        let vd = unit(view.vd);
-        let h = cross(vd, view.vu);
-        if norm(h) < 1e-9 {
-            return Err(Error::Window("the view up vector is along the view direction".into()));
-        }
-        let hvec = scale(unit(h), 2.0 * (0.5 * view.vh.to_radians()).tan());
-        let vvec = scale(unit(cross(hvec, vd)), 2.0 * (0.5 * view.vv.to_radians()).tan());
+        let rays = super::picture::Rays::new(view, xres, yres)?;
         let ss = ss.max(1);
         let mut out = Vec::with_capacity(xres * yres);
         for j in 0..yres {
@@ -497,9 +488,7 @@ impl Emitter {
                 let mut s = 0.0;
                 for a in 0..ss {
                     for b in 0..ss {
-                        let x = (i as f64 + (a as f64 + 0.5) / ss as f64) / xres as f64;
-                        let y = 1.0 - (j as f64 + (b as f64 + 0.5) / ss as f64) / yres as f64;
-                        let d = unit(add(vd, add(scale(hvec, x - 0.5), scale(vvec, y - 0.5))));
+                        let d = rays.dir(i as f64 + (a as f64 + 0.5) / ss as f64, j as f64 + (b as f64 + 0.5) / ss as f64);
                         if self.window.hit(view.vp, d).is_some() {
                             s += self.radiance(scale(d, -1.0));
                         }

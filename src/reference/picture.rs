@@ -141,7 +141,7 @@ fn face_index(axis: usize, side: usize) -> usize {
 }
 
 /// A perspective view's ray directions, as `Emitter::picture` and rpict make them.
-struct Rays {
+pub(super) struct Rays {
     vd: V3,
     h: V3,
     v: V3,
@@ -150,7 +150,7 @@ struct Rays {
 }
 
 impl Rays {
-    fn new(view: &View, xres: usize, yres: usize) -> Result<Rays, Error> {
+    pub(super) fn new(view: &View, xres: usize, yres: usize) -> Result<Rays, Error> {
         if view.vtype != ViewType::Perspective {
             return Err(Error::Window("only perspective views (-vtv) are supported".into()));
         }
@@ -165,7 +165,7 @@ impl Rays {
     }
 
     /// Through the point (x, y) of the picture, in pixels from its top left corner.
-    fn dir(&self, x: f64, y: f64) -> V3 {
+    pub(super) fn dir(&self, x: f64, y: f64) -> V3 {
         let (x, y) = (x / self.xres as f64, 1.0 - y / self.yres as f64);
         unit(add(self.vd, add(scale(self.h, x - 0.5), scale(self.v, y - 0.5))))
     }
