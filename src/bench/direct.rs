@@ -232,10 +232,7 @@ pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyh
                     mean_lum_rel_err: None,
                     pareto: false,
                     auto_target: None,
-                    note: {
-                        let w: Vec<String> = prep.built.mkillum_log.iter().flat_map(|(_, l)| l.lines().filter(|x| x.contains("warning")).map(str::to_string)).collect();
-                        (!w.is_empty()).then(|| w.join("; "))
-                    },
+                    note: scene_run::mkillum_warnings(&prep.built),
                     reference: "exact".into(),
                     reference_noise: change,
                     block: method.block().map(str::to_string),

@@ -122,10 +122,7 @@ pub(super) fn run_scene(
             },
             pareto: false,
             auto_target: target,
-            note: {
-                let w: Vec<String> = prep.built.mkillum_log.iter().flat_map(|(_, l)| l.lines().filter(|x| x.contains("warning")).map(str::to_string)).collect();
-                (!w.is_empty()).then(|| w.join("; "))
-            },
+            note: mkillum_warnings(&prep.built),
             reference: "converged".into(),
             reference_noise: noise_of_mean,
             block: method.block().map(str::to_string),
@@ -257,6 +254,12 @@ pub(super) fn run_scene(
     }, solution))
 }
 
+
+/// mkillum's warnings while building the scene, joined (None if there were none).
+pub(super) fn mkillum_warnings(built: &crate::scene::Built) -> Option<String> {
+    let w: Vec<String> = built.mkillum_log.iter().flat_map(|(_, l)| l.lines().filter(|x| x.contains("warning")).map(str::to_string)).collect();
+    (!w.is_empty()).then(|| w.join("; "))
+}
 
 /// Time to 5 % and 2 % RMS error per method, and its ratio to the BSDF material's in the same
 /// run.
