@@ -322,6 +322,18 @@ fn tree_to_klems_agrees_with_bsdf2klems() {
 const UNIFORM_SKY: &str = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
 const WINDOW: &str = "polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n";
 
+/// Eight sensors (floor, facing the window, ceiling) of the back-block checks.
+const SLAT_SENSORS: [([f64; 3], [f64; 3]); 8] = [
+    ([2.0, 1.5, 0.0], [0.0, 0.0, 1.0]),
+    ([1.0, 2.5, 0.0], [0.0, 0.0, 1.0]),
+    ([3.0, 3.5, 0.0], [0.0, 0.0, 1.0]),
+    ([2.0, 1.0, 1.5], [0.0, -1.0, 0.0]),
+    ([2.0, 2.0, 2.9], [0.0, 0.0, -1.0]),
+    ([2.5, 4.0, 0.0], [0.0, 0.0, 1.0]),
+    ([0.5, 1.5, 0.5], [0.0, -1.0, 0.0]),
+    ([3.5, 2.0, 1.0], [0.0, -1.0, 0.0]),
+];
+
 /// Our mkillum on the window with `xml` in the box under the uniform sky.
 fn mkillum_window(dir: &Path, xml: &str) -> std::process::Output {
     let win = format!("#@mkillum i=void c=d d={xml} s=32\nvoid {WINDOW}");
@@ -602,16 +614,7 @@ fn klems_from_slat_geometry_front_back_and_mkillum() {
     cb::wrap_bsdf(d.path(), "back", "kf", &[(Direction::TransmissionBack, &back)]);
     let out = mkillum_window(d.path(), "back.xml");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let pts: Vec<([f64; 3], [f64; 3])> = vec![
-        ([2.0, 1.5, 0.0], [0.0, 0.0, 1.0]),
-        ([1.0, 2.5, 0.0], [0.0, 0.0, 1.0]),
-        ([3.0, 3.5, 0.0], [0.0, 0.0, 1.0]),
-        ([2.0, 1.0, 1.5], [0.0, -1.0, 0.0]),
-        ([2.0, 2.0, 2.9], [0.0, 0.0, -1.0]),
-        ([2.5, 4.0, 0.0], [0.0, 0.0, 1.0]),
-        ([0.5, 1.5, 0.5], [0.0, -1.0, 0.0]),
-        ([3.5, 2.0, 1.0], [0.0, -1.0, 0.0]),
-    ];
+    let pts = SLAT_SENSORS.to_vec();
     let (em, eb, mm, mb) = mkillum_and_bsdf_material(d.path(), &out.stdout, "back.xml", &pts);
     eprintln!("slats back-only, uniform sky: mean irradiance mkillum {mm:.5}, BSDF material {mb:.5}; {em:.4?} / {eb:.4?}");
     assert!((mm / mb - 1.0).abs() < 0.05, "mkillum {mm} vs BSDF material {mb}");
@@ -625,28 +628,14 @@ fn the_bsdf_material_follows_the_back_block_of_a_two_block_file() {
     let mut back = analysis::reverse(&front);
     back.data.iter_mut().for_each(|v| *v *= 0.7);
     cb::wrap_bsdf(d.path(), "both", "kf", &[(Direction::TransmissionFront, &front), (Direction::TransmissionBack, &back)]);
-    let sky = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
-    std::fs::write(d.path().join("sky.rad"), sky).unwrap();
+    std::fs::write(d.path().join("sky.rad"), UNIFORM_SKY).unwrap();
     std::fs::write(d.path().join("box.rad"), cm::BOX).unwrap();
-    std::fs::write(
-        d.path().join("bsdfwin.rad"),
-        "void BSDF win_bsdf 6 0 both.xml 0 0 1 . 0 0\nwin_bsdf polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n",
-    )
-    .unwrap();
-    let pts: Vec<([f64; 3], [f64; 3])> = vec![
-        ([2.0, 1.5, 0.0], [0.0, 0.0, 1.0]),
-        ([1.0, 2.5, 0.0], [0.0, 0.0, 1.0]),
-        ([3.0, 3.5, 0.0], [0.0, 0.0, 1.0]),
-        ([2.0, 1.0, 1.5], [0.0, -1.0, 0.0]),
-        ([2.0, 2.0, 2.9], [0.0, 0.0, -1.0]),
-        ([2.5, 4.0, 0.0], [0.0, 0.0, 1.0]),
-        ([0.5, 1.5, 0.5], [0.0, -1.0, 0.0]),
-        ([3.5, 2.0, 1.0], [0.0, -1.0, 0.0]),
-    ];
+    std::fs::write(d.path().join("bsdfwin.rad"), format!("void BSDF win_bsdf 6 0 both.xml 0 0 1 . 0 0\nwin_bsdf {WINDOW}")).unwrap();
+    let pts = SLAT_SENSORS.to_vec();
     let mut means = Vec::new();
     for w in ["f", "b"] {
         let win = format!("#@mkillum i=void c=d d=both.xml s=32 w={w}\nvoid polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n");
-        let out = cm::mkillum_in(d.path(), &[sky, cm::BOX, &win], &win, &["-u-", "-ab", "0"]);
+        let out = cm::mkillum_in(d.path(), &[UNIFORM_SKY, cm::BOX, &win], &win, &["-u-", "-ab", "0"]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         std::fs::write(d.path().join(format!("illum_{w}.rad")), &out.stdout).unwrap();
         let lit = cm::oconv(d.path(), &["sky.rad", "box.rad", &format!("illum_{w}.rad")], "lit.oct");
