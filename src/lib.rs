@@ -14,6 +14,7 @@ pub mod fsutil;
 pub mod iea21;
 pub mod interrupt;
 pub mod mkillum;
+pub mod model;
 pub mod picture;
 pub mod radiance;
 pub mod reference;

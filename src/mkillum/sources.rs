@@ -577,7 +577,16 @@ fn locate(engine: &Engine, name: &str) -> Option<PathBuf> {
 
 /// Runs a scene `!command` with the engine's programs first on the PATH.
 pub(super) fn run_command(engine: &Engine, cmd: &str) -> Result<String, String> {
-    let child = std::process::Command::new("sh")
+    run_command_in(engine, cmd, None)
+}
+
+/// [`run_command`] in a given directory (a model's files name others relative to it).
+pub(crate) fn run_command_in(engine: &Engine, cmd: &str, cwd: Option<&std::path::Path>) -> Result<String, String> {
+    let mut c = std::process::Command::new("sh");
+    if let Some(d) = cwd {
+        c.current_dir(d);
+    }
+    let child = c
         .env("PATH", engine.search_path())
         .env("RAYPATH", super::upstream::raypath(engine))
         .arg("-c")

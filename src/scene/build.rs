@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use super::{Error, Pane, Scene, Window, io_err};
+use super::{Error, Pane, Scene, io_err};
 use crate::engine::Engine;
 use crate::radiance::gensky::Sky;
 use crate::radiance::{self, RenderOptions};
@@ -81,74 +81,45 @@ impl Scene {
         for (stem, text) in &self.texts {
             files.push(write(&format!("{stem}.rad"), text)?);
         }
-        let cfs: Vec<&Window> = self
-            .windows
-            .iter()
-            .filter(|w| matches!(w.pane, Pane::Cfs { .. }))
-            .collect();
+        files.extend(self.files.iter().cloned());
+        let cfs = self.cfs_surfaces()?;
+        let cwd = self.root.clone().unwrap_or_else(|| dir.clone());
+        let mut search: Vec<PathBuf> = self.root.iter().cloned().collect();
         let t = Instant::now();
-        let base = dir.join(if cfs.is_empty() {
-            "scene.oct"
-        } else {
-            "base.oct"
-        });
-        oconv(engine, &dir, &files, &[], &base)?;
+        let base = dir.join(if cfs.is_empty() { "scene.oct" } else { "base.oct" });
+        oconv(engine, &cwd, &files, &search, &base)?;
         timings.push(("oconv".to_string(), t.elapsed()));
-        let mut search = Vec::new();
         let mut mkillum_log = Vec::new();
         if cfs.is_empty() {
-            return Ok(Built {
-                dir,
-                octree: base,
-                sky,
-                search,
-                timings,
-                mkillum_log,
-            });
+            return Ok(Built { dir, octree: base, sky, search, timings, mkillum_log });
         }
-        let prog = opts
-            .mkillum
-            .clone()
-            .or_else(find_mkillum)
-            .ok_or_else(|| Error::Mkillum {
-                window: cfs[0].name.clone(),
-                what: "cannot find cfsrad's mkillum program (set CFSRAD_MKILLUM)".into(),
-            })?;
-        for w in cfs {
-            let Pane::Cfs { xml, settings } = &w.pane else {
-                unreachable!()
-            };
-            let xml_abs = xml.canonicalize().map_err(io_err(xml))?;
+        let prog = opts.mkillum.clone().or_else(find_mkillum).ok_or_else(|| Error::Mkillum {
+            window: cfs[0].0.clone(),
+            what: "cannot find cfsrad's mkillum program (set CFSRAD_MKILLUM)".into(),
+        })?;
+        for (name, text) in &cfs {
             let t = Instant::now();
-            let input = write(
-                &format!("{}_cfs.rad", w.name),
-                &Scene::cfs_text(w, &xml_abs, settings),
-            )?;
+            let input = write(&format!("{name}_cfs.rad"), text)?;
             // A fresh directory per window: mkillum never overwrites its data files.
-            let wdir = dir.join(format!("mkillum_{}", w.name));
+            let wdir = dir.join(format!("mkillum_{name}"));
             if wdir.exists() {
                 std::fs::remove_dir_all(&wdir).map_err(io_err(&wdir))?;
             }
             std::fs::create_dir_all(&wdir).map_err(io_err(&wdir))?;
-            let (out, log) =
-                run_mkillum(engine, &prog, &opts.mkillum_options, &base, &input, &wdir).map_err(
-                    |what| Error::Mkillum {
-                        window: w.name.clone(),
-                        what,
-                    },
-                )?;
-            let illum = write(&format!("{}_illum.rad", w.name), &out)?;
+            let (out, log) = run_mkillum(engine, &prog, &opts.mkillum_options, &base, &input, &wdir, &search)
+                .map_err(|what| Error::Mkillum { window: name.clone(), what })?;
+            let illum = write(&format!("{name}_illum.rad"), &out)?;
             // oconv warns about a file with no objects, which the scene treats as an error.
             if !out.starts_with(NO_LIGHT) {
                 files.push(illum);
             }
-            mkillum_log.push((w.name.clone(), log));
+            mkillum_log.push((name.clone(), log));
             search.push(wdir);
-            timings.push((format!("mkillum {}", w.name), t.elapsed()));
+            timings.push((format!("mkillum {name}"), t.elapsed()));
         }
         let t = Instant::now();
         let octree = dir.join("scene.oct");
-        oconv(engine, &dir, &files, &search, &octree)?;
+        oconv(engine, &cwd, &files, &search, &octree)?;
         timings.push(("oconv with mkillum output".to_string(), t.elapsed()));
         Ok(Built {
             dir,
@@ -158,6 +129,21 @@ impl Scene {
             timings,
             mkillum_log,
         })
+    }
+}
+
+impl Scene {
+    /// Every CFS surface's mkillum input: the CFS windows', then those given as text.
+    fn cfs_surfaces(&self) -> Result<Vec<(String, String)>, Error> {
+        let mut v = Vec::new();
+        for w in &self.windows {
+            if let Pane::Cfs { xml, settings } = &w.pane {
+                let xml_abs = xml.canonicalize().map_err(io_err(xml))?;
+                v.push((w.name.clone(), Scene::cfs_text(w, &xml_abs, settings)));
+            }
+        }
+        v.extend(self.cfs_inputs.iter().cloned());
+        Ok(v)
     }
 }
 
@@ -207,9 +193,11 @@ fn run_mkillum(
     octree: &Path,
     input: &Path,
     cwd: &Path,
+    search: &[PathBuf],
 ) -> Result<(String, String), String> {
     let mut c = std::process::Command::new(prog);
-    c.env("RAYPATH", engine.raypath(&[]));
+    let extra: Vec<&Path> = search.iter().map(PathBuf::as_path).collect();
+    c.env("RAYPATH", engine.raypath(&extra));
     c.args(ro.to_args()).arg(octree).current_dir(cwd);
     let f = std::fs::File::open(input).map_err(|e| format!("{}: {e}", input.display()))?;
     c.stdin(f)

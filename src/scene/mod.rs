@@ -81,6 +81,13 @@ pub struct Scene {
     pub texts: Vec<(String, String)>,
     /// Keep gensky's sun but leave out the sky and ground glows (to follow the sun alone).
     pub sun_only: bool,
+    /// The user's Radiance files, included as they are (after the generated texts).
+    pub files: Vec<PathBuf>,
+    /// mkillum inputs of CFS surfaces given as text (a model's windows): (name, input).
+    pub cfs_inputs: Vec<(String, String)>,
+    /// Where the user's files live: oconv runs there (their `!commands` and relative paths),
+    /// and it is searched by every program (RAYPATH).
+    pub root: Option<PathBuf>,
 }
 
 impl Scene {
@@ -102,6 +109,22 @@ impl Scene {
     /// See [`Scene::sun_only`].
     pub fn sun_only(mut self, on: bool) -> Self {
         self.sun_only = on;
+        self
+    }
+    /// A Radiance file of the user's, included as it is.
+    pub fn file(mut self, p: impl Into<PathBuf>) -> Self {
+        self.files.push(p.into());
+        self
+    }
+    /// A CFS surface: mkillum's input text (`#@mkillum` line and surfaces), run through our
+    /// mkillum like the CFS windows.
+    pub fn cfs_input(mut self, name: &str, text: &str) -> Self {
+        self.cfs_inputs.push((name.to_string(), text.to_string()));
+        self
+    }
+    /// See [`Scene::root`].
+    pub fn root(mut self, dir: &Path) -> Self {
+        self.root = Some(dir.to_path_buf());
         self
     }
     /// Raw Radiance scene text, written to `<stem>.rad` and included in the octree.

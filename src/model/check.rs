@@ -1,0 +1,141 @@
+//! What a model holds and what is wrong with it: names, modifiers (oconv), each window's room
+//! side, sensors outside the model or inside a wall, windows no sensor can see.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::{Error, Model, Origin, radfile};
+use crate::engine::Engine;
+use crate::mkillum::geometry::{dot, sub};
+
+/// Two windows, grids or views of one name would write over each other's outputs.
+pub fn unique_names(m: &Model) -> Result<(), Error> {
+    let mut seen: Vec<(&str, &Origin)> = Vec::new();
+    let all = m.windows.iter().map(|w| (w.name.as_str(), &w.origin)).chain(m.grids.iter().map(|g| (g.name.as_str(), &g.origin))).chain(m.views.iter().map(|v| (v.name.as_str(), &v.origin)));
+    for (n, o) in all {
+        if let Some((_, first)) = seen.iter().find(|(s, _)| *s == n) {
+            return Err(Error::at(o, format!("the name '{n}' is used twice (first at {first}); windows, grids and views need names of their own")));
+        }
+        seen.push((n, o));
+    }
+    Ok(())
+}
+
+/// The checks that need the engine, with what they found.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub windows: Vec<WindowReport>,
+    pub grids: Vec<GridReport>,
+    pub bounds: ([f64; 3], [f64; 3]),
+    pub warnings: Vec<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct WindowReport {
+    pub name: String,
+    pub polygons: usize,
+    pub area: f64,
+    pub room_normal: [f64; 3],
+    pub orientation: String,
+    pub bsdf: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct GridReport {
+    pub name: String,
+    pub sensors: usize,
+    pub outside: usize,
+    pub in_solid: usize,
+}
+
+/// Builds the model's octree (CFS openings open) in `dir`, turning oconv's complaints into
+/// `file:line` messages, and runs every check. Sets each window's room side.
+pub fn run(m: &mut Model, engine: &Engine, dir: &Path) -> Result<Report, Error> {
+    let oct = dir.join("model_check.oct");
+    let files = m.scene_files();
+    let mut oc = crate::radiance::oconv::Oconv::new().cwd(&m.root).search(&m.root);
+    for f in &files {
+        oc = oc.input(f);
+    }
+    if let Err(e) = oc.build(engine, &oct) {
+        return Err(locate_oconv_error(&e.to_string(), m).unwrap_or_else(|| e.into()));
+    }
+    super::orient::orient(m, engine, &oct)?;
+    let bounds = bbox(engine, m)?;
+    let mut warnings = Vec::new();
+    let mut grids = Vec::new();
+    for g in &m.grids {
+        let outside = g.sensors.iter().filter(|s| (0..3).any(|k| s[k] < bounds.0[k] || s[k] > bounds.1[k])).count();
+        let in_solid = in_solid(engine, &oct, m, &g.sensors)?;
+        if outside > 0 {
+            let hint = if m.units == super::Units::Feet { " (a grid in metres beside geometry in feet?)" } else { "" };
+            warnings.push(format!("{}: grid '{}': {outside} of {} sensors lie outside the model's bounds {:?}..{:?}{hint}", g.origin, g.name, g.sensors.len(), bounds.0, bounds.1));
+        }
+        if in_solid > 0 {
+            warnings.push(format!("{}: grid '{}': {in_solid} of {} sensors look out of the back of surfaces in most directions (inside a wall or a piece of furniture?)", g.origin, g.name, g.sensors.len()));
+        }
+        grids.push(GridReport { name: g.name.clone(), sensors: g.sensors.len(), outside, in_solid });
+    }
+    let (sensors, _) = m.all_sensors();
+    for w in &m.windows {
+        let c = w.polygons[0].centroid();
+        let seen = sensors.iter().any(|s| dot(sub([s[0], s[1], s[2]], c), w.room_normal) > 0.0);
+        if !sensors.is_empty() && !seen {
+            return Err(Error::at(&w.origin, format!("window '{}' faces away from every sensor: its room side ({:?}) holds none of them", w.name, w.room_normal)));
+        }
+    }
+    let windows = m.windows.iter().map(|w| WindowReport { name: w.name.clone(), polygons: w.polygons.len(), area: w.area(), room_normal: w.room_normal, orientation: w.orientation_note.clone(), bsdf: w.bsdf.as_ref().map(|b| b.display().to_string()) }).collect();
+    m.warnings.extend(warnings.iter().cloned());
+    Ok(Report { windows, grids, bounds, warnings })
+}
+
+/// oconv names the file but not the line: find the primitive that uses the modifier.
+fn locate_oconv_error(msg: &str, m: &Model) -> Option<Error> {
+    let (_, rest) = msg.split_once("undefined modifier \"")?;
+    let modifier = rest.split('"').next()?;
+    for f in m.scene_files() {
+        let prims = radfile::read(&f, &m.root).ok()?;
+        if let Some(p) = prims.iter().find(|p| p.modifier == modifier) {
+            return Some(Error::at(&radfile::origin(p, &f), format!("{} '{}': undefined modifier '{modifier}' (define it in a materials file listed before this one)", p.ptype, p.name)));
+        }
+    }
+    None
+}
+
+/// The scene's bounds by getbbox.
+fn bbox(engine: &Engine, m: &Model) -> Result<([f64; 3], [f64; 3]), Error> {
+    let files = m.scene_files();
+    let o = crate::radiance::Run::new(engine, "getbbox").arg("-h").args(files.iter().map(|f| f.as_os_str().to_os_string())).cwd(&m.root).output(None)?;
+    let v: Vec<f64> = String::from_utf8_lossy(&o.stdout).split_whitespace().filter_map(|w| w.parse().ok()).collect();
+    if v.len() != 6 {
+        return Err(Error::at(&Origin::new(&m.path, 0), format!("getbbox printed no bounds for the model's files: {}", o.stderr.trim())));
+    }
+    Ok(([v[0], v[2], v[4]], [v[1], v[3], v[5]]))
+}
+
+/// Sensors that see the back of a surface along most of the six axis directions.
+fn in_solid(engine: &Engine, oct: &Path, m: &Model, sensors: &[[f64; 6]]) -> Result<usize, Error> {
+    use crate::radiance::rtrace::{Ray, Rtrace};
+    const AXES: [[f64; 3]; 6] = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+    let rays: Vec<Ray> = sensors.iter().flat_map(|s| AXES.iter().map(move |d| Ray::new([s[0], s[1], s[2]], *d))).collect();
+    let rt = Rtrace::new(oct).options(crate::radiance::RenderOptions { ab: Some(0), ..Default::default() }).output("LN").cwd(&m.root);
+    let mut p = rt.spawn(engine)?;
+    let mut v = Vec::new();
+    p.trace_raw(&rays, &mut v)?;
+    p.finish()?;
+    let mut count = 0;
+    for (k, _) in sensors.iter().enumerate() {
+        let back = (0..6)
+            .filter(|&a| {
+                let r = &v[(k * 6 + a) * 4..(k * 6 + a + 1) * 4];
+                let d = AXES[a];
+                r[0] < 1e9 && (d[0] * r[1] as f64 + d[1] * r[2] as f64 + d[2] * r[3] as f64) > 0.0
+            })
+            .count();
+        if back >= 4 {
+            count += 1;
+        }
+    }
+    Ok(count)
+}
