@@ -14,6 +14,7 @@ pub mod check;
 pub mod geometry;
 pub mod grid;
 pub mod honeybee;
+pub mod leso;
 pub mod orient;
 pub mod radfile;
 pub mod toml_file;

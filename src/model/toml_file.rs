@@ -33,17 +33,11 @@ struct ModelT {
 }
 
 #[derive(Deserialize)]
-#[serde(untagged)]
-enum OneOrMany {
-    One(Spanned<String>),
-    Many(Vec<Spanned<String>>),
-}
-
-#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct WindowT {
     name: Spanned<String>,
-    file: OneOrMany,
+    /// A file name or a list of them.
+    file: Spanned<toml::Value>,
     bsdf: Option<Spanned<String>>,
     up: Option<Spanned<String>>,
 }
@@ -147,9 +141,11 @@ fn window(src: &Src, w: &Spanned<WindowT>) -> Result<Window, Error> {
     let origin = src.at(w.span());
     let t = w.get_ref();
     check_name(t.name.get_ref(), &src.at(t.name.span()), "window")?;
-    let names: Vec<&Spanned<String>> = match &t.file {
-        OneOrMany::One(s) => vec![s],
-        OneOrMany::Many(v) => v.iter().collect(),
+    let list_err = || Error::at(&src.at(t.file.span()), "`file` must be a file name or a list of file names");
+    let names: Vec<Spanned<String>> = match t.file.get_ref() {
+        toml::Value::String(s) => vec![Spanned::new(t.file.span(), s.clone())],
+        toml::Value::Array(v) => v.iter().map(|x| x.as_str().map(|s| Spanned::new(t.file.span(), s.to_string())).ok_or_else(list_err)).collect::<Result<_, _>>()?,
+        _ => return Err(list_err()),
     };
     if names.is_empty() {
         return Err(Error::at(&origin, format!("window '{}': `file` names no file", t.name.get_ref())));
