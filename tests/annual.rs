@@ -81,7 +81,6 @@ fn few_days_contract_and_physics() {
     let out = d.path().join("out");
     let st = Settings {
         mf: 1,
-        spacing: 1.0,
         ab: 3,
         v_ab: 4,
         ad: 1024,
@@ -92,7 +91,7 @@ fn few_days_contract_and_physics() {
         truth_ab: 3,
         truth_ad: 512,
     };
-    let v = cfsrad::annual::run(&Options { weather: epw, xml: None, quick: true, out: out.clone(), bench: false, settings: Some(st) }).unwrap();
+    let v = cfsrad::annual::run(&Options { weather: epw, model: None, xml: None, variants: vec![], quick: true, out: out.clone(), bench: false, settings: Some(st) }).unwrap();
     let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("annual.json")).unwrap()).unwrap();
     assert_eq!(j["methods"].as_object().unwrap().len(), v["methods"].as_object().unwrap().len());
     assert_eq!(j["site"]["longitude_east"], 6.57);
@@ -107,7 +106,7 @@ fn few_days_contract_and_physics() {
             let x = j["methods"][m][k].as_f64().unwrap_or_else(|| panic!("{m}.{k}"));
             assert!(x >= 0.0 && x.is_finite());
         }
-        let csv = std::fs::read_to_string(out.join(m).join("hourly.csv")).unwrap();
+        let csv = std::fs::read_to_string(out.join(m).join("workplane.csv")).unwrap();
         let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
         let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
         assert_eq!(&head[..4], &["month", "day", "hour", "s0"]);
@@ -124,16 +123,16 @@ fn few_days_contract_and_physics() {
             }
         }
     }
-    let pts = std::fs::read_to_string(out.join("sensors.pts")).unwrap();
+    let pts = std::fs::read_to_string(out.join("sensors/workplane.pts")).unwrap();
     assert_eq!(pts.lines().count(), ns);
     assert!(pts.lines().all(|l| l.split_whitespace().count() == 6));
-    let cfs = std::fs::read_to_string(out.join("scene/cfs.rad")).unwrap();
-    assert!(cfs.starts_with("#@mkillum") && cfs.contains("d=./cfs.xml"), "{cfs}");
-    assert!(out.join("scene/cfs.xml").is_file() && out.join("scene/room.rad").is_file());
+    let cfs = std::fs::read_to_string(out.join("scene/upper_cfs.rad")).unwrap();
+    assert!(cfs.starts_with("#@mkillum") && cfs.contains("d=./upper.xml"), "{cfs}");
+    assert!(out.join("scene/upper.xml").is_file());
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     for m in METHODS {
         assert!(html.contains(&format!("figures/year_{m}.png")) && out.join(format!("figures/year_{m}.png")).is_file());
-        assert!(out.join(format!("figures/da_{m}.png")).is_file());
+        assert!(out.join(format!("figures/da_workplane_{m}.png")).is_file());
     }
     // The sun swept through the clear day in 10-minute steps: spread by x=i the CFS's sun
     // part moves with the sun; held in its patch it jumps at patch edges. Same V and T on
@@ -171,9 +170,9 @@ fn bad_cfs_file_is_an_error_and_leaves_no_contract_files() {
     let epw = write(d.path(), "one.epw", &weather::synthetic_epw(&site(), &[(3, 21)]));
     let xml = write(d.path(), "broken.xml", "<WindowElement><Optical>");
     let out = d.path().join("out");
-    let e = cfsrad::annual::run(&Options { weather: epw, xml: Some(xml), quick: true, out: out.clone(), bench: false, settings: None }).unwrap_err();
+    let e = cfsrad::annual::run(&Options { weather: epw, model: None, xml: Some(xml), variants: vec![], quick: true, out: out.clone(), bench: false, settings: None }).unwrap_err();
     assert!(format!("{e:#}").contains("broken.xml"), "{e:#}");
-    for f in ["annual.json", "sensors.pts", "report.html", "scene"] {
+    for f in ["annual.json", "sensors", "report.html", "scene", "cfsrad/workplane.csv"] {
         assert!(!out.join(f).exists(), "{f} written by a failed run");
     }
 }
@@ -184,17 +183,15 @@ fn bad_cfs_file_is_an_error_and_leaves_no_contract_files() {
 /// integral of a radiance-1 rectangle.
 #[test]
 fn incident_and_view_matrices_against_exact_answers() {
-    use cfsrad::annual::{dc, office::Office};
+    use cfsrad::annual::dc;
     use cfsrad::basis::{EPFL_TREGENZA, KLEMS_FULL, standard};
     let engine = cfsrad::engine::Engine::ensure().unwrap();
     let d = tempfile::tempdir().unwrap();
-    let office = Office::leso(1.0);
-    std::fs::write(d.path().join("room.rad"), office.room_text()).unwrap();
-    std::fs::write(d.path().join("dc.rad"), office.dc_text()).unwrap();
-    let oct = d.path().join("dc.oct");
-    cfsrad::radiance::oconv::Oconv::new().input(d.path().join("room.rad")).input(d.path().join("dc.rad")).cwd(d.path()).build(engine, &oct).unwrap();
+    let (model, oct, _) = leso_octrees(d.path(), None);
+    let upper = model.window("upper").unwrap();
+    let win = dc::CfsWindow { window: upper, frame: upper.frame().unwrap(), offset: 0.005 };
     let cols = standard(EPFL_TREGENZA);
-    let m = dc::incident_matrix(engine, &oct, d.path(), office.cfs_rect(), &cols, 1, 16, 3).unwrap();
+    let m = dc::incident_matrix(engine, &oct, d.path(), &win, &cols, 1, 16, 3).unwrap();
     for i in 0..cols.len() {
         let s: f64 = (0..m.cols).map(|p| m.at(i, p) as f64).sum();
         let w = cols.proj_solid_angle(i);
@@ -203,8 +200,9 @@ fn incident_and_view_matrices_against_exact_answers() {
     // Sensors 1 m and 2 m from the façade, facing up; the window x 0.1..3.35, z 2.1..2.7.
     let sensors = [[1.725, 1.0, 0.8, 0.0, 0.0, 1.0], [1.725, 2.0, 0.8, 0.0, 0.0, 1.0]];
     let kl = standard(KLEMS_FULL);
-    let sm = dc::sensor_matrices(engine, &oct, d.path(), &sensors, &kl, 1, 1, 65536).unwrap();
-    let (x0, x1, z0, z1) = office.cfs_rect();
+    let recv = [dc::Receiver { modifier: dc::glow_name(0), rows: &kl, frame: win.frame }];
+    let sm = dc::sensor_matrices(engine, &oct, d.path(), &sensors, &recv, 1, 1, 65536).unwrap();
+    let (x0, x1, z0, z1) = (0.1, 3.35, 2.1, 2.7);
     for (s, p) in sensors.iter().enumerate() {
         // E = ∫ cosθ_s cosθ_w / r² dA over the window (radiance 1), on a 400 × 100 grid.
         let (n, k) = (400, 100);
@@ -218,7 +216,7 @@ fn incident_and_view_matrices_against_exact_answers() {
                 exact += (v[2] / r) * (-v[1] / r) / r2 * (x1 - x0) * (z1 - z0) / (n * k) as f64;
             }
         }
-        let got: f64 = (0..kl.len()).map(|o| sm.v.at(s, o) as f64).sum();
+        let got: f64 = (0..kl.len()).map(|o| sm.v[0].at(s, o) as f64).sum();
         eprintln!("sensor {s}: V {got:.5}, exact {exact:.5}, share of the hemisphere {:.3}", exact / std::f64::consts::PI);
         // 65536 samples, 4-6 % of them on the window: at most 2 % (1σ) noise even without
         // the stratification rcontrib applies; 3σ allowed.
@@ -245,7 +243,8 @@ fn sun_columns_keep_the_suns_irradiance() {
         .chain([None])
         .collect();
     let vis = [1.0, 0.5, 1.0];
-    for m in [sun_columns(&b, &suns, &vis), sun_columns_patch(&b, &suns, &vis)] {
+    let f = cfsrad::annual::dc::facade();
+    for m in [sun_columns(&f, &b, &suns, &vis), sun_columns_patch(&f, &b, &suns, &vis)] {
         for (h, s) in suns.iter().enumerate() {
             let total: f64 = (0..b.len()).map(|i| m.at(i, h) as f64).sum();
             let want = s.map(|s| (s.normal_irradiance() * (-s.dir[1]).max(0.0) * vis[h]) as f32 as f64).unwrap_or(0.0);
@@ -311,24 +310,21 @@ const TOL_BOUNCE: f64 = 0.04;
 /// sensors' direct view of the sky through the glazing (-ab 1) is not.
 #[test]
 fn interreflected_sky_has_no_direct_view() {
-    use cfsrad::annual::{dc, office::Office};
+    use cfsrad::annual::dc;
     use cfsrad::basis::{KLEMS_FULL, standard};
     let engine = cfsrad::engine::Engine::ensure().unwrap();
     let d = tempfile::tempdir().unwrap();
-    let office = Office::leso(1.0);
-    let black = office.room_text().replace("5 0.8 0.8 0.8 0 0", "5 0 0 0 0 0").replace("5 0.6 0.6 0.6 0 0", "5 0 0 0 0 0").replace("5 0.3 0.3 0.3 0 0", "5 0 0 0 0 0");
-    assert!(!black.contains("0.6 0.6 0.6") && black.contains("glass"), "the office's materials changed: update this test");
-    write(d.path(), "room.rad", &black);
-    write(d.path(), "dc.rad", &office.dc_text());
-    write(d.path(), "closed.rad", &office.closed_text());
-    let (oct, closed) = (d.path().join("dc.oct"), d.path().join("closed.oct"));
-    let oc = |extra: &str, out: &Path| cfsrad::radiance::oconv::Oconv::new().input(d.path().join("room.rad")).input(d.path().join(extra)).cwd(d.path()).build(engine, out).unwrap();
-    oc("dc.rad", &oct);
-    oc("closed.rad", &closed);
+    let black = |t: &str| t.replace("5 0.8 0.8 0.8 0 0", "5 0 0 0 0 0").replace("5 0.6 0.6 0.6 0 0", "5 0 0 0 0 0").replace("5 0.3 0.3 0.3 0 0", "5 0 0 0 0 0");
+    let (model, oct, closed) = leso_octrees(d.path(), Some(&black));
+    let mats = std::fs::read_to_string(model.root.join("materials.rad")).unwrap();
+    assert!(!mats.contains("0.6 0.6 0.6") && mats.contains("glass"), "the office's materials changed: update this test");
+    let upper = model.window("upper").unwrap();
     // Front row (0.5 m from the façade, seeing much sky) and one deeper in the room.
     let sensors = [[1.725, 0.5, 0.8, 0.0, 0.0, 1.0], [1.725, 2.0, 0.8, 0.0, 0.0, 1.0]];
     let ind = dc::sky_indirect(engine, &oct, &closed, d.path(), &sensors, 1, 3, 1024).unwrap();
-    let dir = dc::sensor_matrices(engine, &oct, d.path(), &sensors, &standard(KLEMS_FULL), 1, 1, 1024).unwrap();
+    let kl = standard(KLEMS_FULL);
+    let recv = [dc::Receiver { modifier: dc::glow_name(0), rows: &kl, frame: upper.frame().unwrap() }];
+    let dir = dc::sensor_matrices(engine, &oct, d.path(), &sensors, &recv, 1, 1, 1024).unwrap();
     for s in 0..sensors.len() {
         let seen: f64 = (0..dir.sky.cols).map(|p| dir.sky.at(s, p) as f64).sum();
         assert!(seen > 0.01, "sensor {s} should see the sky through the glazing: {seen}");
@@ -336,4 +332,45 @@ fn interreflected_sky_has_no_direct_view() {
             assert_eq!(ind.at(s, p), 0.0, "sensor {s}, patch {p}: interreflected coefficient in a black room");
         }
     }
+}
+
+/// The LESO office as the annual method sees it (through its model file, materials changed by
+/// `materials`): the model with its room side found, the octree with the CFS opening a glow
+/// (`dc::glow_name(0)`) and the sky `skyglow`, and the one with the opening black.
+fn leso_octrees(dir: &Path, materials: Option<&dyn Fn(&str) -> String>) -> (cfsrad::model::Model, std::path::PathBuf, std::path::PathBuf) {
+    use cfsrad::annual::stages;
+    let engine = cfsrad::engine::Engine::ensure().unwrap();
+    // The CFS data do not enter these matrices; any valid file will do.
+    let k = cfsrad::basis::standard(cfsrad::basis::KLEMS_FULL);
+    let mut m = cfsrad::bsdf::Matrix::zeros(k.clone(), k.clone());
+    for i in 0..k.len() {
+        m.set(i, i, 0.8 / k.proj_solid_angle(i));
+    }
+    let c = cfsrad::bsdf::Component { direction: cfsrad::bsdf::Direction::TransmissionFront, wavelength: cfsrad::bsdf::Wavelength::Visible, matrix: m };
+    let xml = dir.join("clear.xml");
+    cfsrad::bsdf::write_file(&xml, &cfsrad::bsdf::BsdfFile { components: vec![c], ..Default::default() }, &Default::default()).unwrap();
+    let mdir = dir.join("leso");
+    cfsrad::model::leso::write(&mdir, &xml).unwrap();
+    if let Some(f) = materials {
+        let p = mdir.join("materials.rad");
+        std::fs::write(&p, f(&std::fs::read_to_string(&p).unwrap())).unwrap();
+    }
+    let mut model = cfsrad::model::Model::load(&mdir.join("cfsrad.toml")).unwrap();
+    cfsrad::model::check::run(&mut model, engine, dir).unwrap();
+    let wins: Vec<&cfsrad::model::Window> = model.cfs_windows().collect();
+    let texts = [("dc", stages::glows_text(&wins)), ("closed", stages::closed_text(&wins))];
+    let mut octs = Vec::new();
+    for (name, text) in texts {
+        std::fs::write(dir.join(format!("{name}.rad")), format!("{text}\n{}", cfsrad::annual::SKY_GLOW)).unwrap();
+        let oct = dir.join(format!("{name}.oct"));
+        let mut o = cfsrad::radiance::oconv::Oconv::new().cwd(&model.root);
+        for f in model.scene_files() {
+            o = o.input(f);
+        }
+        o.input(dir.join(format!("{name}.rad"))).build(engine, &oct).unwrap();
+        octs.push(oct);
+    }
+    let closed = octs.pop().unwrap();
+    let oct = octs.pop().unwrap();
+    (model, oct, closed)
 }

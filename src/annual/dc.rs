@@ -33,39 +33,20 @@ impl Mat {
     }
 }
 
-/// The BSDF frame of a façade window at y = 0 whose room is on +y, up = +Z
-/// (conventions.md §1): x = −X, y = +Z, z = +Y.
-#[derive(Debug, Clone, Copy)]
-pub struct Frame {
-    pub x: [f64; 3],
-    pub y: [f64; 3],
-    pub z: [f64; 3],
+/// A window's BSDF frame (conventions.md §1): `model::Window::frame()`.
+pub use crate::mkillum::geometry::Frame;
+
+/// The frame of a façade window at y = 0 whose room is on +y, up = +Z: x = −X, y = +Z, z = +Y.
+pub fn facade() -> Frame {
+    Frame::new([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]).expect("a valid frame")
 }
 
-impl Frame {
-    pub const FACADE: Frame = Frame { x: [-1.0, 0.0, 0.0], y: [0.0, 0.0, 1.0], z: [0.0, 1.0, 0.0] };
-    pub fn to_world(&self, b: [f64; 3]) -> [f64; 3] {
-        [0, 1, 2].map(|k| b[0] * self.x[k] + b[1] * self.y[k] + b[2] * self.z[k])
-    }
-    pub fn to_bsdf(&self, w: [f64; 3]) -> [f64; 3] {
-        let d = |a: [f64; 3]| a[0] * w[0] + a[1] * w[1] + a[2] * w[2];
-        [d(self.x), d(self.y), d(self.z)]
-    }
-}
-
-/// Jittered points on the rectangle x in [x0, x1], z in [z0, z1] at y.
-pub fn window_points(x0: f64, x1: f64, z0: f64, z1: f64, y: f64, n: usize, rng: &mut impl Rng) -> Vec<[f64; 3]> {
-    let nx = ((n as f64 * (x1 - x0) / (z1 - z0)).sqrt().round() as usize).clamp(1, n);
-    let nz = n.div_ceil(nx);
-    let mut p = Vec::with_capacity(nx * nz);
-    for a in 0..nx {
-        for c in 0..nz {
-            let u = (a as f64 + rng.r#gen::<f64>()) / nx as f64;
-            let w = (c as f64 + rng.r#gen::<f64>()) / nz as f64;
-            p.push([x0 + u * (x1 - x0), y, z0 + w * (z1 - z0)]);
-        }
-    }
-    p
+/// A CFS window as the matrices see it: its panes and BSDF frame.
+pub struct CfsWindow<'a> {
+    pub window: &'a crate::model::Window,
+    pub frame: Frame,
+    /// How far outside the panes rays toward the sky start (model units).
+    pub offset: f64,
 }
 
 fn floats(bytes: &[u8]) -> Vec<f32> {
@@ -81,25 +62,25 @@ pub fn reinhart_args(mf: u32) -> Vec<String> {
 
 /// D: irradiance on the window from each incident patch (the matrix's columns, propagation
 /// directions into the room) per unit radiance of each Reinhart patch. `rays` per patch from
-/// jittered points 5 mm outside the window, directions uniform in projected solid angle in
+/// jittered points on all panes (by area) just outside the window, directions uniform in projected solid angle in
 /// the patch, so that D = Ω_proj(i) × the mean of rcontrib's coefficients.
 #[allow(clippy::too_many_arguments)]
 pub fn incident_matrix(
     engine: &Engine,
     octree: &Path,
     cwd: &Path,
-    win: (f64, f64, f64, f64),
+    win: &CfsWindow,
     cols: &Basis,
     mf: u32,
     rays: usize,
     seed: u64,
 ) -> anyhow::Result<Mat> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let f = Frame::FACADE;
+    let f = &win.frame;
     let mut input = String::with_capacity(cols.len() * rays * 60);
     let mut n = 0;
     for i in 0..cols.len() {
-        let pts = window_points(win.0, win.1, win.2, win.3, -0.005, rays, &mut rng);
+        let pts = crate::model::panes::exterior_points(win.window, rays, win.offset, &mut rng);
         n = pts.len();
         for p in &pts {
             let d = f.to_world(cols.sample(i, rng.r#gen(), rng.r#gen()));
@@ -132,11 +113,10 @@ pub fn incident_matrix(
 
 /// The patch-index function of the window's outgoing basis as rcontrib's bin: our own
 /// `cf_patch` (mkillum's output `.cal`) of −D in the window's BSDF frame.
-pub fn bins_cal(rows: &Basis) -> String {
-    let f = Frame::FACADE;
+pub fn bins_cal(rows: &Basis, f: &Frame, bin: &str) -> String {
     let comp = |a: [f64; 3]| format!("-(Dx*{}+Dy*{}+Dz*{})", a[0], a[1], a[2]);
     format!(
-        "{}\ncf_bin = cf_patch({}, {}, {});\n",
+        "{}\n{bin} = cf_patch({}, {}, {});\n",
         crate::mkillum::output::cal_text(rows),
         comp(f.x),
         comp(f.y),
@@ -144,40 +124,59 @@ pub fn bins_cal(rows: &Basis) -> String {
     )
 }
 
-/// What one sensor run gives: V (sensor ← outgoing patch, irradiance per unit radiance)
-/// and the plain glazing's sky coefficients (sensor ← Reinhart patch).
+/// What one sensor run gives: V per CFS window (sensor ← that window's outgoing patch,
+/// irradiance per unit radiance) and the plain glazing's sky coefficients (sensor ← Reinhart
+/// patch).
 pub struct SensorMatrices {
-    pub v: Mat,
+    pub v: Vec<Mat>,
     pub sky: Mat,
 }
 
-/// rcontrib -I+ from the sensors with the CFS window as the glow `cfs_glow` and the sky as
-/// `skyglow`: both matrices in one run.
+/// A CFS window as a glow receiver of the sensor runs: its glow's modifier, the basis its
+/// rows are binned by, its BSDF frame.
+pub struct Receiver<'a> {
+    pub modifier: String,
+    pub rows: &'a Basis,
+    pub frame: Frame,
+}
+
+/// The glow modifier of the `k`-th CFS window in the sensor runs' octree.
+pub fn glow_name(k: usize) -> String {
+    format!("cfs_glow{k}")
+}
+
+/// rcontrib -I+ from the sensors with each CFS window its own glow (`Receiver::modifier`,
+/// binned by its own function file) and the sky as `skyglow`: every matrix in one run.
 #[allow(clippy::too_many_arguments)]
 pub fn sensor_matrices(
     engine: &Engine,
     octree: &Path,
     cwd: &Path,
     sensors: &[[f64; 6]],
-    rows: &Basis,
+    receivers: &[Receiver],
     mf: u32,
     ab: u32,
     ad: u32,
 ) -> anyhow::Result<SensorMatrices> {
-    let cal = cwd.join("cfs_bins.cal");
-    crate::fsutil::write_bytes_atomic(&cal, bins_cal(rows).as_bytes()).with_context(|| format!("writing {}", cal.display()))?;
     let mut input = String::new();
     for s in sensors {
         input.push_str(&format!("{} {} {} {} {} {}\n", s[0], s[1], s[2], s[3], s[4], s[5]));
     }
-    let out = Run::new(engine, "rcontrib")
+    let mut run = Run::new(engine, "rcontrib")
         .args(["-h", "-faf", "-u-", "-I+", "-ab"])
         .arg(ab.to_string())
         .arg("-ad")
         .arg(ad.to_string())
-        .args(["-lw", &format!("{}", 0.5 / ad as f64), "-f", "cfs_bins.cal", "-bn"])
-        .arg(rows.len().to_string())
-        .args(["-b", "cf_bin", "-m", "cfs_glow"])
+        .args(["-lw", &format!("{}", 0.5 / ad as f64)]);
+    for (k, r) in receivers.iter().enumerate() {
+        // Each window's own copy of the patch functions (two bases may differ).
+        let name = format!("cfs_bins{k}.cal");
+        let text = bins_cal(r.rows, &r.frame, "cf_bin").replace("cf_", &format!("c{k}_"));
+        let cal = cwd.join(&name);
+        crate::fsutil::write_bytes_atomic(&cal, text.as_bytes()).with_context(|| format!("writing {}", cal.display()))?;
+        run = run.args(["-f", &name, "-bn"]).arg(r.rows.len().to_string()).args(["-b", &format!("c{k}_bin"), "-m", &r.modifier]);
+    }
+    let out = run
         .args(reinhart_args(mf))
         .arg(octree)
         .cwd(cwd)
@@ -185,22 +184,25 @@ pub fn sensor_matrices(
         .output(Some(input.as_bytes()))
         .context("rcontrib for the sensor matrices V and the plain glazing's coefficients")?;
     let np = super::sky::reinhart_patches(mf);
-    let no = rows.len();
-    let per = (no + np) * 3;
+    let nos: Vec<usize> = receivers.iter().map(|r| r.rows.len()).collect();
+    let per = (nos.iter().sum::<usize>() + np) * 3;
     let v = floats(&out.stdout);
     if v.len() != sensors.len() * per {
-        bail!("rcontrib wrote {} floats, expected {} sensors × ({no} + {np}) × 3: {}", v.len(), sensors.len(), out.stderr.trim());
+        bail!("rcontrib wrote {} floats, expected {} sensors × ({nos:?} + {np}) × 3: {}", v.len(), sensors.len(), out.stderr.trim());
     }
-    let mut vm = Mat::zeros(sensors.len(), no);
+    let mut vm: Vec<Mat> = nos.iter().map(|&no| Mat::zeros(sensors.len(), no)).collect();
     let mut sm = Mat::zeros(sensors.len(), np);
     let grey = |c: &[f32]| 0.265 * c[0] + 0.670 * c[1] + 0.065 * c[2];
     for s in 0..sensors.len() {
-        let r = &v[s * per..][..per];
-        for o in 0..no {
-            vm.set(s, o, grey(&r[o * 3..o * 3 + 3]));
+        let mut r = &v[s * per..][..per];
+        for (m, &no) in vm.iter_mut().zip(&nos) {
+            for o in 0..no {
+                m.set(s, o, grey(&r[o * 3..o * 3 + 3]));
+            }
+            r = &r[no * 3..];
         }
         for p in 0..np {
-            sm.set(s, p, grey(&r[(no + p) * 3..][..3]));
+            sm.set(s, p, grey(&r[p * 3..][..3]));
         }
     }
     Ok(SensorMatrices { v: vm, sky: sm })
@@ -212,7 +214,7 @@ pub fn sun_visible(
     engine: &Engine,
     octree: &Path,
     cwd: &Path,
-    win: (f64, f64, f64, f64),
+    win: &CfsWindow,
     suns: &[[f64; 3]],
     n: usize,
 ) -> anyhow::Result<Vec<f64>> {
@@ -220,7 +222,7 @@ pub fn sun_visible(
         return Ok(Vec::new());
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-    let pts = window_points(win.0, win.1, win.2, win.3, -0.005, n, &mut rng);
+    let pts = crate::model::panes::exterior_points(win.window, n, win.offset, &mut rng);
     let rays: Vec<Ray> = suns.iter().flat_map(|s| pts.iter().map(move |p| Ray::new(*p, *s))).collect();
     let v = Rtrace::new(octree)
         .options(crate::radiance::RenderOptions { ab: Some(0), ..Default::default() })

@@ -7,9 +7,10 @@ use anyhow::Context;
 use serde_json::Value;
 
 use super::metrics::{self, Hourly};
-use super::office::Office;
+use super::pipeline::MethodYear;
+use super::stages::Ctx;
 use super::weather::Weather;
-use super::{METHODS, Year};
+use super::METHODS;
 use crate::picture::{FalseColor, GridMap, Unit, write_grid_falsecolor};
 
 fn esc(s: &str) -> String {
@@ -21,10 +22,10 @@ fn num(v: &Value, d: usize) -> String {
 }
 
 /// Writes the PNGs and report.html into `out`.
-pub fn write(out: &Path, v: &Value, w: &Weather, office: &Office, years: &[Year]) -> anyhow::Result<()> {
+pub fn write(out: &Path, v: &Value, w: &Weather, ctx: &Ctx, years: &[MethodYear]) -> anyhow::Result<()> {
     let fig = out.join("figures");
     std::fs::create_dir_all(&fig)?;
-    let ns = office.grid.nx * office.grid.ny;
+    let ns = ctx.sensors.len();
     let nh = w.hours.len();
     // Day columns in the order of the file.
     let mut days: Vec<(u32, u32)> = Vec::new();
@@ -37,7 +38,8 @@ pub fn write(out: &Path, v: &Value, w: &Weather, office: &Office, years: &[Year]
     h += "<h1>A year of daylight through the CFS</h1>\n";
     let site = &v["site"];
     h += &format!(
-        "<p>Weather: <code>{}</code> — site {} (latitude {}°, longitude {}° east, UTC{:+}), {} hours, {} work-plane sensors.</p>\n",
+        "<p>Model <code>{}</code>. Weather: <code>{}</code> — site {} (latitude {}°, longitude {}° east, UTC{:+}), {} hours, {} sensors.</p>\n",
+        esc(v["model"]["path"].as_str().unwrap_or("")),
         esc(v["weather"].as_str().unwrap_or("")),
         esc(site["name"].as_str().unwrap_or("")),
         num(&site["latitude"], 2),
@@ -51,6 +53,7 @@ pub fn write(out: &Path, v: &Value, w: &Weather, office: &Office, years: &[Year]
     } else {
         h += &format!("<p>CFS: {}</p>\n", esc(v["cfs"]["description"].as_str().unwrap_or("")));
     }
+    h += &model_tables(v);
     h += "<h2>Metrics and timing</h2>\n<table><tr><th>method</th><th>DA mean %</th><th>sDA %</th><th>UDI mean %</th><th>ASE %</th><th>check-hour RMS (sunny)</th><th>(overcast)</th><th>wall s</th><th>CPU s</th></tr>\n";
     let checks = v["check_hours"].as_array().cloned().unwrap_or_default();
     let rms = |m: &str, sunny: bool| -> String {
@@ -105,14 +108,25 @@ pub fn write(out: &Path, v: &Value, w: &Weather, office: &Office, years: &[Year]
         write_grid_falsecolor(&fig.join(&name), &gm, &fc).with_context(|| format!("drawing {name}"))?;
         h += &format!("<h3>{m}</h3><img src=\"figures/{name}\">\n");
     }
-    h += "<h2>Daylight autonomy on the floor plan (300 lx, 8–18 h)</h2>\n";
-    for (m, y) in METHODS.iter().zip(years) {
-        let da = metrics::da(&Hourly { sensors: ns, hours: &w.hours, lux: &y.lux });
-        let name = format!("da_{m}.png");
-        let fc = FalseColor { unit: Unit::Lux, max: Some(100.0), decades: 0, steps: 5, title: format!("{m}: DA %") };
-        let gm = GridMap { values: &da, nx: office.grid.nx, ny: office.grid.ny, cell: 40, caption: Some("window (south) at the top".into()), numbers: true };
-        write_grid_falsecolor(&fig.join(&name), &gm, &fc).with_context(|| format!("drawing {name}"))?;
-        h += &format!("<img src=\"figures/{name}\" alt=\"{m}\"> ");
+    h += "<h2>Daylight autonomy (300 lx, 8–18 h), grid by grid</h2>\n";
+    for (g, rows) in &ctx.grids {
+        let Some((nx, ny, at)) = lattice(&ctx.sensors[rows.clone()]) else {
+            h += &format!("<p>Grid {}: its sensors do not lie on a square lattice; DA per sensor is in annual.json's methods.</p>\n", esc(g));
+            continue;
+        };
+        h += &format!("<h3>{}</h3>\n", esc(g));
+        for (m, y) in METHODS.iter().zip(years) {
+            let da = metrics::da(&Hourly { sensors: rows.len(), hours: &w.hours, lux: &y.lux[rows.start * nh..rows.end * nh] });
+            let mut vals = vec![0.0; nx * ny];
+            for (s, &c) in at.iter().enumerate() {
+                vals[c] = da[s];
+            }
+            let name = format!("da_{g}_{m}.png");
+            let fc = FalseColor { unit: Unit::Lux, max: Some(100.0), decades: 0, steps: 5, title: format!("{m}: DA %") };
+            let gm = GridMap { values: &vals, nx, ny, cell: 40, caption: Some("plan view, +y at the top".into()), numbers: true };
+            write_grid_falsecolor(&fig.join(&name), &gm, &fc).with_context(|| format!("drawing {name}"))?;
+            h += &format!("<img src=\"figures/{name}\" alt=\"{m}\"> ");
+        }
     }
     h += "\n<h2>Check hours</h2>\n<p>Truth: our mkillum on that hour's gendaylit sky, then rtrace (settings in annual.json). Mean work-plane lux and relative RMS error per method.</p>\n<table><tr><th>date</th><th>hour</th><th>sun</th><th>truth lux</th>";
     for m in METHODS {
@@ -131,6 +145,7 @@ pub fn write(out: &Path, v: &Value, w: &Weather, office: &Office, years: &[Year]
         check_chart(&fig.join("check_hours.png"), &checks)?;
         h += "<img src=\"figures/check_hours.png\">\n";
     }
+    h += &window_checks(&checks);
     h += "<p>Method, assumptions and measured figures: docs/annual.md.</p>\n";
     crate::fsutil::write_bytes_atomic(&out.join("report.html"), h.as_bytes()).with_context(|| format!("writing {}", out.join("report.html").display()))?;
     Ok(())
@@ -209,4 +224,70 @@ fn check_chart(path: &Path, checks: &[Value]) -> anyhow::Result<()> {
     let mut bytes = Vec::new();
     img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)?;
     crate::fsutil::write_bytes_atomic(path, &bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+/// The windows and grids of the model.
+fn model_tables(v: &Value) -> String {
+    let mut h = String::from("<h2>Model</h2>\n<table><tr><th>window</th><th>kind</th><th>panes</th><th>area</th><th>room normal</th><th>CFS</th></tr>\n");
+    for win in v["windows"].as_array().into_iter().flatten() {
+        let n = win["room_normal"].as_array().map(|a| a.iter().map(|x| format!("{:.2}", x.as_f64().unwrap_or(0.0))).collect::<Vec<_>>().join(", ")).unwrap_or_default();
+        let cfs = if win["cfs"] == Value::Bool(true) { format!("{} ({})", esc(win["source"].as_str().unwrap_or("")), esc(&win["basis"].to_string())) } else { "plain glazing".into() };
+        h += &format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{n}</td><td style=\"text-align:left\">{cfs}</td></tr>\n",
+            esc(win["name"].as_str().unwrap_or("")),
+            if win["cfs"] == Value::Bool(true) { "CFS" } else { "plain" },
+            win["panes"],
+            num(&win["area"], 2)
+        );
+    }
+    h += "</table>\n<table><tr><th>grid</th><th>sensors</th><th>file</th></tr>\n";
+    for g in v["grids"].as_array().into_iter().flatten() {
+        h += &format!("<tr><td>{}</td><td>{}</td><td>{}</td></tr>\n", esc(g["name"].as_str().unwrap_or("")), g["sensors"], esc(g["pts"].as_str().unwrap_or("")));
+    }
+    h + "</table>\n"
+}
+
+/// Each CFS window's contribution against its light alone, and each grid's total, at the check hours.
+fn window_checks(checks: &[Value]) -> String {
+    let mut h = String::from("<h2>Check hours by grid and by window</h2>\n<p>A window's truth: its mkillum output alone (no sky, the other CFS openings black), against the method's contribution of that window.</p>\n<table><tr><th>date</th><th>part</th><th>truth lux</th>");
+    for m in METHODS {
+        h += &format!("<th>{m} RMS</th>");
+    }
+    h += "</tr>\n";
+    for c in checks {
+        let rows = [("grids", "grid"), ("windows", "window")];
+        for (key, what) in rows {
+            for (name, x) in c[key].as_object().into_iter().flatten() {
+                h += &format!("<tr><td>{}/{} {}h</td><td>{what} {}</td><td>{}</td>", c["month"], c["day"], c["hour"], esc(name), num(&x["truth_mean_lux"], 0));
+                for m in METHODS {
+                    h += &format!("<td>{:.1} %</td>", 100.0 * x["rmse_rel"][m].as_f64().unwrap_or(f64::NAN));
+                }
+                h += "</tr>\n";
+            }
+        }
+    }
+    h + "</table>\n"
+}
+
+/// Sensors on a square lattice of the plan (x, y): its size and each sensor's cell (rows
+/// from +y at the top).
+fn lattice(s: &[[f64; 6]]) -> Option<(usize, usize, Vec<usize>)> {
+    let uniq = |k: usize| {
+        let mut v: Vec<f64> = s.iter().map(|p| p[k]).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+        v
+    };
+    let (xs, ys) = (uniq(0), uniq(1));
+    let (nx, ny) = (xs.len(), ys.len());
+    if s.is_empty() || nx * ny > 4 * s.len() || nx * ny > 40_000 {
+        return None;
+    }
+    let find = |v: &[f64], x: f64| v.iter().position(|a| (a - x).abs() < 1e-6);
+    let mut at = Vec::with_capacity(s.len());
+    for p in s {
+        let (i, j) = (find(&xs, p[0])?, find(&ys, p[1])?);
+        at.push((ny - 1 - j) * nx + i);
+    }
+    Some((nx, ny, at))
 }

@@ -29,7 +29,16 @@ pub fn reinhart_patches(mf: u32) -> usize {
 /// gendaymtx on `wea` (a WEA file written by the caller): `-s` sky only, `-d` sun only,
 /// neither: both. Visible radiation (`-O0`), grey.
 pub fn gendaymtx(engine: &Engine, wea: &Path, mf: u32, part: Option<&str>, hours: usize) -> anyhow::Result<SkyMatrix> {
+    gendaymtx_rotated(engine, wea, mf, part, hours, 0.0)
+}
+
+/// The same with the sky turned `rotation` degrees about the zenith (gendaymtx's `-r`: the
+/// model's +Y is `rotation` degrees clockwise from north, seen from above).
+pub fn gendaymtx_rotated(engine: &Engine, wea: &Path, mf: u32, part: Option<&str>, hours: usize, rotation: f64) -> anyhow::Result<SkyMatrix> {
     let mut r = Run::new(engine, "gendaymtx").args(["-h", "-of", "-O0", "-m"]).arg(mf.to_string());
+    if rotation != 0.0 {
+        r = r.arg("-r").arg(rotation.to_string());
+    }
     if let Some(p) = part {
         r = r.arg(p);
     }

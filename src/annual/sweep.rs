@@ -31,10 +31,10 @@ pub fn suns(engine: &Engine, site: &Site, day: &Hour, minutes: u32) -> Result<Ve
 /// The largest change from one step to the next of any sensor's sun contribution, as a
 /// share of that sensor's largest value over the day (sensors whose largest value is
 /// below 1 % of the brightest sensor's are left out).
-pub fn max_step(vt: &Mat, cols: &Basis, suns: &[Sun], interpolate: bool) -> f64 {
+pub fn max_step(vt: &Mat, frame: &super::dc::Frame, cols: &Basis, suns: &[Sun], interpolate: bool) -> f64 {
     let opt: Vec<Option<Sun>> = suns.iter().copied().map(Some).collect();
     let vis = vec![1.0; suns.len()];
-    let e = if interpolate { super::sun_columns(cols, &opt, &vis) } else { super::sun_columns_patch(cols, &opt, &vis) };
+    let e = if interpolate { super::sun_columns(frame, cols, &opt, &vis) } else { super::sun_columns_patch(frame, cols, &opt, &vis) };
     let v = super::timestep::product(vt, &e);
     let n = suns.len();
     let peak: Vec<f32> = (0..v.rows).map(|s| (0..n).map(|k| v.at(s, k)).fold(0.0, f32::max)).collect();

@@ -25,14 +25,6 @@ pub fn klems_file(m: &Matrix, path: &Path, like: &BsdfFile) -> anyhow::Result<Ma
     Ok(mk)
 }
 
-fn polygon(mat: &str, name: &str, v: &[[f64; 3]; 4]) -> String {
-    let mut s = format!("{mat} polygon {name}\n0\n0\n12\n");
-    for p in v {
-        s += &format!("  {} {} {}\n", p[0], p[1], p[2]);
-    }
-    s
-}
-
 /// Matrix data as rcontrib/rfluxmtx/dctimestep write it with `-fd`/`-od` (a header, then
 /// doubles, RGB), reduced to grey.
 pub fn read_rgb_doubles(bytes: &[u8], rows: usize, cols: usize, what: &str) -> anyhow::Result<Mat> {
@@ -51,27 +43,32 @@ pub fn read_rgb_doubles(bytes: &[u8], rows: usize, cols: usize, what: &str) -> a
 }
 
 /// V (sensor ← Klems patch of the window, rays arriving from the room) and D (Klems patch ←
-/// sky patch, rays leaving to the outside) by rfluxmtx. `room` holds the room and its plain
-/// glazing; the window polygon's normal points into the room.
+/// sky patch, rays leaving to the outside) by rfluxmtx, for one CFS window of the model (all
+/// its panes one receiver, facing the room, up as the window's). `scene`: the room and its
+/// plain glazing with the CFS openings left open, read from `root` (the model's directory).
 #[allow(clippy::too_many_arguments)]
 pub fn matrices(
     engine: &Engine,
     dir: &Path,
-    room: &Path,
-    window: &[[f64; 3]; 4],
+    root: &Path,
+    scene: &[std::path::PathBuf],
+    window: &crate::model::Window,
     sensors: &[[f64; 6]],
     mf: u32,
     ab: u32,
     ad: u32,
     d_samples: u32,
 ) -> anyhow::Result<(Mat, Mat)> {
-    let w = |name: &str, text: String| -> anyhow::Result<()> {
+    let w = |name: &str, text: String| -> anyhow::Result<std::path::PathBuf> {
         let p = dir.join(name);
-        crate::fsutil::write_bytes_atomic(&p, text.as_bytes()).with_context(|| format!("writing {}", p.display()))
+        crate::fsutil::write_bytes_atomic(&p, text.as_bytes()).with_context(|| format!("writing {}", p.display()))?;
+        Ok(p)
     };
-    w("receiver_window.rad", format!("#@rfluxmtx h=kf u=Z\nvoid glow window_in\n0\n0\n4 1 1 1 0\n\n{}", polygon("window_in", "cfs_receiver", window)))?;
-    w("sender_window.rad", format!("#@rfluxmtx h=-kf u=Z\n{}", polygon("void", "cfs_sender", window)))?;
-    w(
+    let up = crate::model::panes::up_text(window);
+    let panes = |m: &str| crate::model::panes::panes_text(window, m, "cfs_pane");
+    let receiver = w("receiver_window.rad", format!("#@rfluxmtx h=kf u={up}\nvoid glow window_in\n0\n0\n4 1 1 1 0\n\n{}", panes("window_in")))?;
+    let sender = w("sender_window.rad", format!("#@rfluxmtx h=-kf u={up}\n{}", panes("void")))?;
+    let sky = w(
         "sky_receiver.rad",
         format!(
             "#@rfluxmtx h=u u=Y\nvoid glow groundglow\n0\n0\n4 1 1 1 0\n\ngroundglow source ground\n0\n0\n4 0 0 -1 180\n\n\
@@ -84,18 +81,21 @@ pub fn matrices(
     }
     let lw = format!("{}", 0.5 / ad as f64);
     let v = Run::new(engine, "rfluxmtx")
-        .args(["-fad", "-u-", "-I+", "-ab", &ab.to_string(), "-ad", &ad.to_string(), "-lw", &lw, "-", "receiver_window.rad"])
-        .arg(room)
-        .cwd(dir)
+        .args(["-fad", "-u-", "-I+", "-ab", &ab.to_string(), "-ad", &ad.to_string(), "-lw", &lw, "-"])
+        .arg(&receiver)
+        .args(scene)
+        .cwd(root)
         .output(Some(input.as_bytes()))
-        .context("rfluxmtx for the three-phase view matrix")?;
+        .with_context(|| format!("rfluxmtx for the three-phase view matrix of window '{}'", window.name))?;
     let v = read_rgb_doubles(&v.stdout, sensors.len(), 145, "rfluxmtx view matrix")?;
     let d = Run::new(engine, "rfluxmtx")
-        .args(["-fad", "-u-", "-ab", "1", "-ad", "256", "-lw", "1e-4", "-c", &d_samples.to_string(), "sender_window.rad", "sky_receiver.rad"])
-        .arg(room)
-        .cwd(dir)
+        .args(["-fad", "-u-", "-ab", "1", "-ad", "256", "-lw", "1e-4", "-c", &d_samples.to_string()])
+        .arg(&sender)
+        .arg(&sky)
+        .args(scene)
+        .cwd(root)
         .output(None)
-        .context("rfluxmtx for the three-phase daylight matrix")?;
+        .with_context(|| format!("rfluxmtx for the three-phase daylight matrix of window '{}'", window.name))?;
     let np = super::sky::reinhart_patches(mf);
     let d = read_rgb_doubles(&d.stdout, 145, np, "rfluxmtx daylight matrix")?;
     Ok((v, d))

@@ -16,9 +16,19 @@ pub struct Args {
     /// climate) as an EPW file, and stop.
     #[arg(long, value_name = "FILE")]
     pub write_synthetic_epw: Option<PathBuf>,
-    /// The CFS as a BSDF XML file (default: the demo's synthetic sample, not measured).
+    /// The model: a cfsrad.toml, or a directory with one (or a honeybee-radiance folder).
+    /// Default: the built-in LESO office (examples/leso).
     #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Without --model: the LESO office's CFS as a BSDF XML file (default: the demo's
+    /// synthetic sample, not measured).
+    #[arg(long, conflicts_with = "model")]
     pub xml: Option<PathBuf>,
+    /// Several CFS files for one CFS window: `WINDOW=a.xml,b.xml`. The first replaces the
+    /// model's; each other runs as a variant sharing D, V, the suns and the plain glazing's
+    /// coefficients (repeatable, one window each).
+    #[arg(long, value_name = "WINDOW=A.xml,B.xml")]
+    pub variant: Vec<String>,
     /// Fewer sensors, coarser sky, fewer check hours: minutes.
     #[arg(long)]
     pub quick: bool,
@@ -77,11 +87,23 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     st.ad = a.ad.unwrap_or(st.ad);
     st.truth_ab = a.truth_ab.unwrap_or(st.truth_ab);
     st.v_ab = a.v_ab.unwrap_or(st.ab + 1);
-    let v = crate::annual::run(&crate::annual::Options { weather, xml: a.xml, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: Some(st) })?;
+    let variants = a.variant.iter().map(|v| parse_variant(v)).collect::<anyhow::Result<Vec<_>>>()?;
+    let opts = crate::annual::Options { weather, model: a.model, xml: a.xml, variants, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: Some(st) };
+    let v = crate::annual::run(&opts)?;
     for m in crate::annual::METHODS {
         let r = &v["methods"][m];
         eprintln!("{m:>12}: DA {:.1} %  sDA {:.1} %  UDI {:.1} %  ASE {:.1} %  ({:.0} s)", r["DA_mean"].as_f64().unwrap_or(0.0), r["sDA"].as_f64().unwrap_or(0.0), r["UDI_mean"].as_f64().unwrap_or(0.0), r["ASE"].as_f64().unwrap_or(0.0), r["wall_s"].as_f64().unwrap_or(0.0));
     }
     eprintln!("report: {}", a.out.join("report.html").display());
     Ok(0)
+}
+
+/// `WINDOW=a.xml,b.xml`.
+fn parse_variant(s: &str) -> anyhow::Result<(String, Vec<PathBuf>)> {
+    let Some((w, files)) = s.split_once('=') else { anyhow::bail!("--variant {s}: expected WINDOW=a.xml,b.xml") };
+    let files: Vec<PathBuf> = files.split(',').filter(|f| !f.is_empty()).map(PathBuf::from).collect();
+    if w.is_empty() || files.is_empty() {
+        anyhow::bail!("--variant {s}: expected WINDOW=a.xml,b.xml (a window name and one or more CFS files)");
+    }
+    Ok((w.to_string(), files))
 }

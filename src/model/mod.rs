@@ -16,6 +16,7 @@ pub mod grid;
 pub mod honeybee;
 pub mod leso;
 pub mod orient;
+pub mod panes;
 pub mod radfile;
 pub mod toml_file;
 

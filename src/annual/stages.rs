@@ -1,0 +1,324 @@
+//! The annual method cut into stages with explicit inputs and outputs, so that each can run
+//! on its own (and later as a job of a plan): the shared skies and suns, the room's
+//! octrees, the sensor runs (V of every CFS window and the plain glazing's C in one
+//! rcontrib), each CFS window's D and sun shadowing, each variant's T (the only stage that
+//! reads the CFS data), and the time step of one grid.
+
+use std::cell::Cell;
+use std::ops::Range;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::Context;
+
+use super::cfs::Cfs;
+use super::dc::{self, CfsWindow, Mat, Receiver};
+use super::sky::{self, Sun};
+use super::timestep::{hcat, product, vcat};
+use super::weather::Weather;
+use super::{Settings, add, scale, threephase, write};
+use crate::basis::{Basis, KLEMS_FULL, standard};
+use crate::engine::Engine;
+use crate::model::{Model, Window, panes};
+
+/// What every stage shares: the engine, the model, the work directory and the settings;
+/// `runs` counts the ray-tracing runs of the matrices (rcontrib, rfluxmtx).
+pub struct Ctx<'a> {
+    pub engine: &'a Engine,
+    pub model: &'a Model,
+    pub work: PathBuf,
+    pub st: Settings,
+    /// Every grid's sensors, grid after grid.
+    pub sensors: Vec<[f64; 6]>,
+    pub grids: Vec<(String, Range<usize>)>,
+    /// How far outside a CFS window rays toward the sky start (5 mm, in model units).
+    pub offset: f64,
+    pub runs: Cell<usize>,
+}
+
+impl Ctx<'_> {
+    fn ran(&self, n: usize) {
+        self.runs.set(self.runs.get() + n);
+    }
+    pub fn cfs_windows(&self) -> Vec<&Window> {
+        self.model.cfs_windows().collect()
+    }
+}
+
+/// The shared skies: gendaymtx's sky without the sun (`s`), the sun alone over its patches
+/// (`d`), patch × hour; and each hour's sun at its true position in the model's axes.
+pub struct Skies {
+    pub s: Mat,
+    pub d: Mat,
+    pub suns: Vec<Option<Sun>>,
+}
+
+impl Skies {
+    /// The directions toward the suns that are up, in hour order.
+    pub fn sun_dirs(&self) -> Vec<[f64; 3]> {
+        self.suns.iter().flatten().map(|s| s.dir).collect()
+    }
+}
+
+/// Stage 1: skies and suns (the sky turned by the site's rotation; written to `work`).
+pub fn skies(ctx: &Ctx, w: &Weather) -> anyhow::Result<Skies> {
+    let nh = w.hours.len();
+    let wea = ctx.work.join("weather.wea");
+    write(&wea, &super::weather::wea_text(w))?;
+    let rot = ctx.model.site.rotation;
+    let s = sky::gendaymtx_rotated(ctx.engine, &wea, ctx.st.mf, Some("-s"), nh, rot)?;
+    let d = sky::gendaymtx_rotated(ctx.engine, &wea, ctx.st.mf, Some("-d"), nh, rot)?;
+    let site = &ctx.model.site;
+    let suns = sky::suns(ctx.engine, w)?.into_iter().map(|s| s.map(|s| Sun { dir: site.to_model(s.dir), ..s })).collect();
+    let (np, to_mat) = (s.patches, |v: Vec<f32>| Mat { rows: s.patches, cols: nh, v });
+    let skies = Skies { s: to_mat(s.values), d: Mat { rows: np, cols: nh, v: d.values }, suns };
+    threephase::write_matrix(&ctx.work.join("sky_s.mtx"), &skies.s)?;
+    threephase::write_matrix(&ctx.work.join("sky_d.mtx"), &skies.d)?;
+    Ok(skies)
+}
+
+/// The octrees of the sensor runs: `dc` has each CFS opening as its own glow
+/// (`dc::glow_name(k)`) and the sky as `skyglow`; `closed` has the CFS openings black.
+pub struct Octrees {
+    pub dc: PathBuf,
+    pub closed: PathBuf,
+}
+
+/// The CFS openings as black surfaces (the room with no light through them).
+pub fn closed_text(windows: &[&Window]) -> String {
+    let mut s = String::from("void plastic cfs_black\n0\n0\n5 0 0 0 0 0\n\n");
+    for (k, w) in windows.iter().enumerate() {
+        s += &panes::panes_text(w, "cfs_black", &format!("cfs_closed{k}"));
+    }
+    s
+}
+
+/// The CFS openings as glows of radiance 1, one modifier per window.
+pub fn glows_text(windows: &[&Window]) -> String {
+    let mut s = String::new();
+    for (k, w) in windows.iter().enumerate() {
+        let g = dc::glow_name(k);
+        s += &format!("void glow {g}\n0\n0\n4 1 1 1 0\n\n{}", panes::panes_text(w, &g, &format!("cfs_window{k}")));
+    }
+    s
+}
+
+/// Stage 2: the octrees (run in the model's directory, so that its relative paths hold).
+pub fn octrees(ctx: &Ctx) -> anyhow::Result<Octrees> {
+    let wins = ctx.cfs_windows();
+    let sky = super::SKY_GLOW;
+    write(&ctx.work.join("dc.rad"), &format!("{}\n{sky}", glows_text(&wins)))?;
+    write(&ctx.work.join("closed.rad"), &format!("{}\n{sky}", closed_text(&wins)))?;
+    let mut out = Vec::new();
+    for name in ["dc", "closed"] {
+        let oct = ctx.work.join(format!("{name}.oct"));
+        let mut o = crate::radiance::oconv::Oconv::new().cwd(&ctx.model.root);
+        for f in ctx.model.scene_files() {
+            o = o.input(f);
+        }
+        o.input(ctx.work.join(format!("{name}.rad"))).build(ctx.engine, &oct).with_context(|| format!("oconv of the model ({name}.oct)"))?;
+        out.push(oct);
+    }
+    Ok(Octrees { closed: out.pop().unwrap_or_default(), dc: out.pop().unwrap_or_default() })
+}
+
+/// The sensor runs' results: the plain glazing's coefficients at `ab` (`c`), at `v_ab`
+/// (`c_v`, the sun's through the glazing smeared), direct only (`c_dir`), its interreflected
+/// sun coefficients (`c_ind`), the sun straight through it (`plain_sun`, sensor × hour); and
+/// per CFS window V at `v_ab`, V direct-only in its own rows and in Klems Full.
+pub struct SensorRuns {
+    pub c: Mat,
+    pub c_v: Mat,
+    pub c_dir: Mat,
+    pub c_ind: Mat,
+    pub plain_sun: Mat,
+    pub v: Vec<Mat>,
+    pub v_dir: Vec<Mat>,
+    pub v_dir_k: Vec<Mat>,
+}
+
+fn receivers<'a>(bases: &[&'a Basis], frames: &[dc::Frame]) -> Vec<Receiver<'a>> {
+    (0..bases.len()).map(|k| Receiver { modifier: dc::glow_name(k), rows: bases[k], frame: frames[k] }).collect()
+}
+
+/// Stage 3: every sensor run, all CFS windows at once (`rows[k]`: window k's outgoing basis).
+pub fn sensor_runs(ctx: &Ctx, oct: &Octrees, rows: &[&Basis], skies: &Skies) -> anyhow::Result<SensorRuns> {
+    let (e, st, sen) = (ctx.engine, &ctx.st, &ctx.sensors);
+    let wins = ctx.cfs_windows();
+    let frames: Vec<dc::Frame> = wins.iter().map(|w| w.frame().context("a CFS window without a BSDF frame")).collect::<anyhow::Result<_>>()?;
+    let ours = receivers(rows, &frames);
+    let run = |r: &[Receiver], ab: u32| {
+        ctx.ran(1);
+        dc::sensor_matrices(e, &oct.dc, &ctx.work, sen, r, st.mf, ab, st.ad)
+    };
+    let sm = run(&ours, st.ab)?;
+    let smv = if st.v_ab == st.ab { None } else { Some(run(&ours, st.v_ab)?) };
+    let smd = run(&ours, 1)?;
+    let kl = standard(KLEMS_FULL);
+    let kls: Vec<&Basis> = vec![&kl; wins.len()];
+    let smd_k = run(&receivers(&kls, &frames), 1)?;
+    let (v, c_v) = match smv {
+        Some(m) => (m.v, m.sky),
+        None => (sm.v.clone(), sm.sky.clone()),
+    };
+    // The sun straight through the plain glazing at its true position (exact), and its
+    // interreflected part with no estimate of the direct view in it (`dc::sky_indirect`).
+    let dirs = skies.sun_dirs();
+    let through = dc::sun_through_glazing(e, &oct.closed, &ctx.work, sen, &dirs)?;
+    let nh = skies.suns.len();
+    let mut plain_sun = Mat::zeros(sen.len(), nh);
+    for (k, (h, sn)) in skies.suns.iter().enumerate().filter_map(|(h, s)| s.map(|s| (h, s))).enumerate() {
+        for s in 0..sen.len() {
+            plain_sun.set(s, h, through.at(s, k) * sn.normal_irradiance() as f32);
+        }
+    }
+    ctx.ran(2);
+    let c_ind = dc::sky_indirect(e, &oct.dc, &oct.closed, &ctx.work, sen, st.mf, st.v_ab, st.ad as usize)?;
+    Ok(SensorRuns { c: sm.sky, c_v, c_dir: smd.sky, c_ind, plain_sun, v, v_dir: smd.v, v_dir_k: smd_k.v })
+}
+
+/// One CFS window's matrices that do not depend on its CFS data beyond the bases: D in the
+/// CFS's incident basis and the unshadowed share of the window per sun (cfsrad and
+/// five-phase); three-phase's V and D (rfluxmtx, Klems Full).
+pub struct WindowDc {
+    pub name: String,
+    pub frame: dc::Frame,
+    pub d: Mat,
+    pub visible: Vec<f64>,
+}
+
+pub struct WindowKlems {
+    pub v: Mat,
+    pub d: Mat,
+    pub dir: PathBuf,
+}
+
+/// Stage 4a: window `k`'s D (`cols`: its incident basis) and its shadowing by the suns.
+pub fn window_dc(ctx: &Ctx, oct: &Octrees, k: usize, cols: &Basis, skies: &Skies) -> anyhow::Result<WindowDc> {
+    let (e, st) = (ctx.engine, &ctx.st);
+    let w = ctx.cfs_windows()[k];
+    let frame = w.frame().with_context(|| format!("window '{}': no BSDF frame", w.name))?;
+    let cw = CfsWindow { window: w, frame, offset: ctx.offset };
+    ctx.ran(1);
+    let d = dc::incident_matrix(e, &oct.dc, &ctx.work, &cw, cols, st.mf, st.d_rays, 7 + k as u64)?;
+    let visible = dc::sun_visible(e, &oct.dc, &ctx.work, &cw, &skies.sun_dirs(), 16)?;
+    threephase::write_matrix(&ctx.work.join(format!("D_{}.mtx", w.name)), &d)?;
+    Ok(WindowDc { name: w.name.clone(), frame, d, visible })
+}
+
+/// Stage 4b: window `k`'s three-phase V and D by rfluxmtx.
+pub fn window_klems(ctx: &Ctx, k: usize) -> anyhow::Result<WindowKlems> {
+    let st = &ctx.st;
+    let w = ctx.cfs_windows()[k];
+    let dir = ctx.work.join(format!("three-phase-{}", w.name));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    ctx.ran(2);
+    let (v, d) = threephase::matrices(ctx.engine, &dir, &ctx.model.root, &ctx.model.scene_files(), w, &ctx.sensors, st.mf, st.v_ab, st.ad, st.d_rays as u32 * 20)?;
+    for (n, m) in [("V_klems", &v), ("D_klems", &d)] {
+        threephase::write_matrix(&ctx.work.join(format!("{n}_{}.mtx", w.name)), m)?;
+    }
+    Ok(WindowKlems { v, d, dir })
+}
+
+/// One term of a contribution, sensor × hour: a product, or upstream dctimestep's
+/// V·T·D·sky with T an XML file (three-phase as practised).
+pub enum Term {
+    Product(Mat, Mat),
+    /// Sensor × hour as it is.
+    Add(Mat),
+    Dctimestep { dir: PathBuf, v: Mat, xml: PathBuf, d: Mat, sky: Mat },
+}
+
+/// A contribution per method (`super::METHODS` order), as terms summed by the time step;
+/// `direct`: what the sensors see directly (for ASE), also per method.
+pub struct Operands {
+    pub total: [Vec<Term>; 3],
+    pub direct: [Vec<Term>; 3],
+}
+
+/// The plain glazing's part per method: the sky by its coefficients; the sun smeared over
+/// its patches (three-phase) or at its true position straight through the glazing plus its
+/// interreflected part by coefficients (the others).
+pub fn plain_operands(runs: &SensorRuns, skies: &Skies) -> Operands {
+    let p = |a: &Mat, b: &Mat| Term::Product(a.clone(), b.clone());
+    let exact = || vec![Term::Product(hcat(&[&runs.c, &runs.c_ind]), vcat(&[&skies.s, &skies.d])), Term::Add(runs.plain_sun.clone())];
+    Operands {
+        total: [exact(), vec![p(&runs.c, &skies.s), p(&runs.c_v, &skies.d)], exact()],
+        direct: [vec![Term::Add(runs.plain_sun.clone())], vec![p(&runs.c_dir, &skies.d)], vec![Term::Add(runs.plain_sun.clone())]],
+    }
+}
+
+/// The time step of one term on the sensors `rows`: sensor × hour.
+fn term_rows(ctx: &Ctx, t: &Term, rows: &Range<usize>) -> anyhow::Result<Mat> {
+    let slice = |m: &Mat| Mat { rows: rows.len(), cols: m.cols, v: m.v[rows.start * m.cols..rows.end * m.cols].to_vec() };
+    match t {
+        Term::Add(a) => Ok(slice(a)),
+        Term::Product(a, b) => Ok(product(&slice(a), b)),
+        Term::Dctimestep { dir, v, xml, d, sky } => threephase::dctimestep(ctx.engine, dir, &slice(v), xml, d, sky),
+    }
+}
+
+/// Stage 6: the time step of one grid: the sum of the terms, sensor × hour, in lux.
+pub fn timestep(ctx: &Ctx, terms: &[Term], rows: &Range<usize>, hours: usize) -> anyhow::Result<Mat> {
+    let mut e = Mat::zeros(rows.len(), hours);
+    for t in terms {
+        e = add(&e, &term_rows(ctx, t, rows)?);
+    }
+    scale(&mut e, super::EFFICACY);
+    Ok(e)
+}
+
+/// One variant's T in the bases V and D were made in (rebinned when the variant's differ),
+/// and V·T (kept for the sun sweep).
+pub struct VariantT {
+    pub t: crate::bsdf::Matrix,
+    pub vt: Mat,
+}
+
+/// Stage 5a: one variant of CFS window `k` for cfsrad: [V·T·D | V·T]·[s; e_sun], the sun
+/// spread over the incident patches as mkillum's `x=i`; and its direct view (ASE).
+pub fn variant_ours(k: usize, wdc: &WindowDc, runs: &SensorRuns, skies: &Skies, cfs: &Cfs, bases: (&Arc<Basis>, &Arc<Basis>)) -> (Vec<Term>, Vec<Term>, VariantT) {
+    let (rows, cols) = bases;
+    let m = cfs.matrix();
+    let same = m.rows.name() == rows.name() && m.cols.name() == cols.name() && m.nout() == rows.len() && m.ninc() == cols.len();
+    let t = if same { m.clone() } else { crate::bsdf::rebin(m, cols.clone(), rows.clone()) };
+    let tm = super::t_mat(&t);
+    let vt = product(&runs.v[k], &tm);
+    let esun = super::sun_columns(&wdc.frame, &t.cols, &skies.suns, &wdc.visible);
+    let total = vec![Term::Product(hcat(&[&product(&vt, &wdc.d), &vt]), vcat(&[&skies.s, &esun]))];
+    let direct = vec![Term::Product(product(&runs.v_dir[k], &tm), esun)];
+    (total, direct, VariantT { t, vt })
+}
+
+/// Klems terms of a variant: three-phase's and five-phase's, each with its direct view.
+pub struct KlemsTerms {
+    pub three: Vec<Term>,
+    pub three_dir: Vec<Term>,
+    pub five: Vec<Term>,
+    pub five_dir: Vec<Term>,
+    /// V·T in Klems (the sweep), and T's Klems basis.
+    pub vt: Mat,
+    pub cols: Arc<Basis>,
+}
+
+/// Stage 5b: the variant through three-phase (its Klems Full XML file, dctimestep with the
+/// sun smeared over the sky's patches) and five-phase-style (three-phase's sky part without
+/// the sun, the sun at its true position in its Klems column through V·T).
+#[allow(clippy::too_many_arguments)]
+pub fn variant_klems(k: usize, wdc: &WindowDc, wk: &WindowKlems, runs: &SensorRuns, skies: &Skies, cfs: &Cfs, t: &crate::bsdf::Matrix, tag: &str) -> anyhow::Result<KlemsTerms> {
+    let xml = wk.dir.join(format!("cfs_klems_full{tag}.xml"));
+    let tk = threephase::klems_file(t, &xml, &cfs.file)?;
+    let tkm = super::t_mat(&tk);
+    let dts = |sky: Mat| Term::Dctimestep { dir: wk.dir.clone(), v: wk.v.clone(), xml: xml.clone(), d: wk.d.clone(), sky };
+    let vt_dir_k = product(&runs.v_dir_k[k], &tkm);
+    let esun_k = super::sun_columns_patch(&wdc.frame, &tk.cols, &skies.suns, &wdc.visible);
+    let vt = product(&wk.v, &tkm);
+    Ok(KlemsTerms {
+        three: vec![dts(add(&skies.s, &skies.d))],
+        three_dir: vec![Term::Product(product(&vt_dir_k, &wk.d), skies.d.clone())],
+        five: vec![dts(skies.s.clone()), Term::Product(vt.clone(), esun_k.clone())],
+        five_dir: vec![Term::Product(vt_dir_k, esun_k)],
+        vt,
+        cols: tk.cols.clone(),
+    })
+}
