@@ -27,7 +27,9 @@ pub fn load(xml: &Path) -> anyhow::Result<Cfs> {
     if file.component(Direction::TransmissionFront, Wavelength::Visible).is_none() {
         bail!("{}: no visible `Transmission Front` matrix (light entering the room); give a file that has one", xml.display());
     }
-    Ok(Cfs { xml: xml.to_path_buf(), file, synthetic: false, description: format!("{} (given by the user)", xml.display()) })
+    // Absolute: mkillum and rfluxmtx run in the model's directory.
+    let abs = xml.canonicalize().unwrap_or_else(|_| xml.to_path_buf());
+    Ok(Cfs { xml: abs, file, synthetic: false, description: format!("{} (given by the user)", xml.display()) })
 }
 
 /// The demo's sample: `cfsrad synth --kind lumitop --sym 3`, converted to 145 × 1297, in
