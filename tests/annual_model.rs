@@ -107,6 +107,7 @@ fn two_cfs_windows_and_a_plain_one_through_a_clear_and_an_overcast_day() {
     // Each check hour: the whole model and each CFS window's light alone against the truth.
     let checks = j["check_hours"].as_array().unwrap();
     assert_eq!(checks.len(), 2);
+    let mut bad = Vec::new();
     for c in checks {
         let sunny = c["sunny"].as_bool().unwrap();
         let at = format!("{}/{} {}h", c["month"], c["day"], c["hour"]);
@@ -118,11 +119,12 @@ fn two_cfs_windows_and_a_plain_one_through_a_clear_and_an_overcast_day() {
             let e = x["rmse_rel"]["cfsrad"].as_f64().unwrap();
             eprintln!("{at} {what}: truth {:.0} lx, cfsrad {:.0} lx, RMS {:.1} %", x["truth_mean_lux"].as_f64().unwrap(), x["mean_lux"]["cfsrad"].as_f64().unwrap(), 100.0 * e);
             assert!(x["truth_mean_lux"].as_f64().unwrap() > 20.0, "{at} {what}: no light in the truth");
-            if sunny {
-                assert!(e < TOL_SUNNY, "{at} {what}: cfsrad {:.1} % RMS from the truth", 100.0 * e);
+            if sunny && e >= TOL_SUNNY {
+                bad.push(format!("{at} {what}: cfsrad {:.1} % RMS from the truth", 100.0 * e));
             }
         }
     }
+    assert!(bad.is_empty(), "{bad:?}");
     // The contributions add up to the total, grid by grid, method by method (CSV's 0.1 lx).
     for m in METHODS {
         for (g, n) in grids {
