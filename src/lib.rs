@@ -18,5 +18,6 @@ pub mod model;
 pub mod picture;
 pub mod radiance;
 pub mod reference;
+pub mod run;
 pub mod scene;
 pub mod wheel;

@@ -7,6 +7,7 @@ pub mod convert;
 pub mod demo;
 pub mod engine;
 pub mod rebin;
+pub mod run;
 pub mod synth;
 
 use clap::{Parser, Subcommand};
@@ -24,6 +25,8 @@ pub enum Command {
     Demo(demo::Args),
     /// A year of daylight through the CFS from a weather file (EPW or WEA).
     Annual(annual::Args),
+    /// One moment in a model: illuminance at its grids, a picture per view.
+    Run(run::Args),
     /// Find, install or check the upstream Radiance engine.
     Engine(engine::Args),
     /// Measurements against a baseline from the same run.
@@ -45,6 +48,7 @@ pub fn main() -> i32 {
     let r = match cli.command {
         Command::Demo(a) => demo::run(a),
         Command::Annual(a) => annual::run(a),
+        Command::Run(a) => run::run(a),
         Command::Engine(a) => engine::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Check(a) => check::run(a),

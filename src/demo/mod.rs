@@ -6,21 +6,37 @@
 //! on the winter solstice, an equinox and the summer solstice; our mkillum turns the CFS into
 //! a light source; rpict renders a view and rtrace computes sensor grids. The same office with
 //! plain double glazing in the upper window is the reference.
+//!
+//! The office is the model `examples/leso/cfsrad.toml` (`model::leso`), run by `crate::run`
+//! as a user's model is ([`job`]); [`office`] keeps its parts as `crate::scene` values for the
+//! bench and the tests that script their own scenes; [`page`] writes index.html.
 
-use std::path::{Path, PathBuf};
+pub mod job;
+pub mod office;
+pub mod page;
+pub mod sample;
+
+use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, anyhow, bail};
+use anyhow::Context;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::{Value, json};
 
 use crate::engine::Engine;
-use crate::picture::{self, FalseColor, GridMap, Picture, Unit};
-use crate::radiance::RenderOptions;
-use crate::radiance::gensky::{Gensky, Site, SkyType};
-use crate::radiance::rpict::View;
-use crate::scene::{self, Grid, GridValues, MkillumSettings, Pane, Room, Scene, Window};
+use crate::picture::{self, FalseColor, GridMap, Unit};
+use crate::run::Settings;
+use crate::scene::GridValues;
+
+use job::{JobResult, run_job};
+use page::assumptions;
+use sample::make_sample;
+
+/// Work-plane, ceiling and floor grid spacing (m).
+fn spacing(quick: bool) -> f64 {
+    if quick { 0.5 } else { 0.25 }
+}
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -47,365 +63,11 @@ pub const VARIANTS: [(&str, &str); 2] = [
 /// Double glazing's normal transmittance, as assumed.
 pub const GLASS_T: f64 = 0.78;
 
-struct Settings {
-    x: u32,
-    y: u32,
-    render: RenderOptions,
-    grid: RenderOptions,
-    spacing: f64,
-    samples: u32,
-    mkillum: RenderOptions,
-}
-
-impl Settings {
-    fn new(quick: bool) -> Settings {
-        let amb = |ab, ad, as_, aa, ar| RenderOptions {
-            ab: Some(ab),
-            ad: Some(ad),
-            as_: Some(as_),
-            aa: Some(aa),
-            ar: Some(ar),
-            lw: Some(1e-4),
-            ..Default::default()
-        };
-        let mk = RenderOptions {
-            ab: Some(0),
-            ..Default::default()
-        };
-        if quick {
-            Settings {
-                x: 200,
-                y: 150,
-                render: amb(1, 256, 64, 0.2, 32),
-                grid: amb(2, 256, 64, 0.15, 64),
-                spacing: 0.5,
-                samples: 500,
-                mkillum: mk,
-            }
-        } else {
-            Settings {
-                x: 400,
-                y: 300,
-                render: amb(2, 512, 128, 0.15, 64),
-                grid: amb(2, 1024, 256, 0.1, 128),
-                spacing: 0.25,
-                samples: 40000,
-                mkillum: mk,
-            }
-        }
-    }
-}
-
-/// The office as assumed (the paper gives only the upper window).
-pub fn room() -> Room {
-    Room::leso()
-}
-
-pub fn lower_window() -> Window {
-    Window::new(
-        "lower",
-        0.1,
-        3.35,
-        0.8,
-        2.05,
-        Pane::Glass {
-            transmittance: GLASS_T,
-        },
-    )
-}
-
-/// The paper's Table 2 upper window with the given pane.
-pub fn upper_window(pane: Pane) -> Window {
-    Window::new("upper", 0.1, 3.35, 2.1, 2.7, pane)
-}
-
-/// The interior view: from just inside the façade into the room (north), so that the
-/// ceiling near the window, the floor's sun patches and the back wall are in view; east is
-/// on the right.
-pub fn view() -> View {
-    View::perspective([1.725, 0.3, 1.35], [0.0, 1.0, 0.08], 95.0, 78.0)
-}
-
-pub fn sky(month: u32, day: u32) -> Gensky {
-    Gensky::new(month, day, 12.0, Site::LAUSANNE, SkyType::ClearWithSun)
-}
-
-fn find_sibling(name: &str) -> anyhow::Result<PathBuf> {
-    let exe = std::env::current_exe().context("cannot locate the running program")?;
-    let file = format!("{name}{}", std::env::consts::EXE_SUFFIX);
-    let dir = exe
-        .parent()
-        .ok_or_else(|| anyhow!("{} has no directory", exe.display()))?;
-    for d in [Some(dir), dir.parent()].into_iter().flatten() {
-        if d.join(&file).is_file() {
-            return Ok(d.join(&file));
-        }
-    }
-    bail!("cannot find the {name} program next to {}", exe.display())
-}
-
-fn run_tool(prog: &Path, args: &[&std::ffi::OsStr], what: &str) -> anyhow::Result<String> {
-    let child = std::process::Command::new(prog)
-        .args(args)
-        .stdin(std::process::Stdio::null())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .with_context(|| format!("cannot run {}", prog.display()))?;
-    let _guard = crate::interrupt::ChildGuard::new(child.id());
-    let out = child
-        .wait_with_output()
-        .with_context(|| format!("cannot run {}", prog.display()))?;
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    if !out.status.success() {
-        bail!("{what} failed ({}): {}", out.status, stderr.trim());
-    }
-    Ok(String::from_utf8_lossy(&out.stdout).into_owned() + &stderr)
-}
-
-/// The synthetic sample: IEA 21 files and the converted XML.
-struct Sample {
-    xml: PathBuf,
-    files: usize,
-    tau_normal: f64,
-    /// Transmittance of the column that holds each date's noon sun.
-    tau_sun: Vec<Option<f64>>,
-    log: String,
-    error: Option<String>,
-}
-
-/// Transmittance of the column of the sun's propagation direction, in the upper window's
-/// BSDF frame (x = −X, y = +Z, z = +Y; conventions.md §1).
-fn tau_for_sun(file: &crate::bsdf::BsdfFile, s: [f64; 3]) -> Option<f64> {
-    let c = file.component(
-        crate::bsdf::Direction::TransmissionFront,
-        crate::bsdf::Wavelength::Visible,
-    )?;
-    let v = [s[0], -s[2], -s[1]];
-    let i = c.matrix.cols.patch_of(v)?;
-    Some(c.matrix.hemispherical(i))
-}
-
-fn make_sample(out: &Path, suns: &[Option<[f64; 3]>]) -> Sample {
-    let dir = out.join("sample");
-    let data = dir.join("iea21");
-    let xml = dir.join("lumitop_synthetic_145x1297.xml");
-    let mut s = Sample {
-        xml: xml.clone(),
-        files: 0,
-        tau_normal: f64::NAN,
-        tau_sun: vec![None; suns.len()],
-        log: String::new(),
-        error: None,
-    };
-    let r = (|| -> anyhow::Result<()> {
-        if data.exists() {
-            std::fs::remove_dir_all(&data)
-                .with_context(|| format!("cannot clear {}", data.display()))?;
-        }
-        std::fs::create_dir_all(&dir)
-            .with_context(|| format!("cannot create {}", dir.display()))?;
-        let cfsrad = find_sibling("cfsrad")?;
-        s.log += &run_tool(
-            &cfsrad,
-            &[
-                "synth".as_ref(),
-                "--kind".as_ref(),
-                "lumitop".as_ref(),
-                "--sym".as_ref(),
-                "3".as_ref(),
-                "--out".as_ref(),
-                data.as_os_str(),
-            ],
-            "cfsrad synth",
-        )?;
-        let mut files: Vec<PathBuf> = std::fs::read_dir(&data)?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .collect();
-        files.sort();
-        s.files = files.len();
-        let b2r = find_sibling("btdf2radiance")?;
-        let report = dir.join("conversion-report.json");
-        let mut args: Vec<&std::ffi::OsStr> = vec![
-            "--report".as_ref(),
-            report.as_os_str(),
-            "-o".as_ref(),
-            xml.as_os_str(),
-        ];
-        args.extend(files.iter().map(|p| p.as_os_str()));
-        s.log += &run_tool(&b2r, &args, "btdf2radiance")?;
-        let f = crate::bsdf::read_file(&xml)
-            .with_context(|| format!("reading back {}", xml.display()))?;
-        let c = f
-            .component(
-                crate::bsdf::Direction::TransmissionFront,
-                crate::bsdf::Wavelength::Visible,
-            )
-            .ok_or_else(|| anyhow!("{}: no visible front transmission", xml.display()))?;
-        if (c.matrix.ninc(), c.matrix.nout()) != (145, 1297) {
-            bail!(
-                "{}: matrix is {} × {}, expected 145 × 1297",
-                xml.display(),
-                c.matrix.ninc(),
-                c.matrix.nout()
-            );
-        }
-        s.tau_normal = c.matrix.hemispherical(0);
-        for (k, sun) in suns.iter().enumerate() {
-            s.tau_sun[k] = sun.and_then(|v| tau_for_sun(&f, v));
-        }
-        Ok(())
-    })();
-    if let Err(e) = r {
-        s.error = Some(format!("{e:#}"));
-    }
-    s
-}
-
-/// What one (date, variant) run produced.
-#[derive(Default)]
-struct JobResult {
-    error: Option<String>,
-    picture: Option<Picture>,
-    workplane: Option<GridValues>,
-    ceiling: Option<GridValues>,
-    floor: Option<GridValues>,
-    /// Light from the sun alone sent into the room by the upper window (lm).
-    sun_flux_upper: Option<f64>,
-    times: Vec<(String, f64)>,
-    sun_altitude: Option<f64>,
-    sun_azimuth: Option<f64>,
-    sun_direction: Option<[f64; 3]>,
-    sun_incident_upper: Option<f64>,
-}
-
-/// The sun's luminous flux (lm) falling on the upper window from outside, from gensky's own
-/// `solar` light and `sun` source: 179·L·Ω·cos(incidence)·area.
-pub fn sun_on_upper_window(sky_text: &str) -> Option<f64> {
-    let t: Vec<&str> = sky_text.split_whitespace().collect();
-    let num = |i: usize| t.get(i).and_then(|s| s.parse::<f64>().ok());
-    let l = (1..t.len()).find(|&i| t[i] == "solar" && t[i - 1] == "light")?;
-    let rgb = [num(l + 4)?, num(l + 5)?, num(l + 6)?];
-    let s = (1..t.len()).find(|&i| t[i] == "source" && t[i - 1] == "solar")?;
-    let dir = [num(s + 5)?, num(s + 6)?, num(s + 7)?];
-    let angle = num(s + 8)?;
-    let norm = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
-    let omega = 2.0 * std::f64::consts::PI * (1.0 - (angle / 2.0).to_radians().cos());
-    let w = upper_window(Pane::Open);
-    let cos_i = (-dir[1] / norm).max(0.0);
-    Some(picture::luminance64(rgb) * omega * cos_i * (w.x1 - w.x0) * (w.z1 - w.z0))
-}
+pub use office::{lower_window, room, sky, sun_on_upper_window, upper_window, view};
+pub use page::page;
 
 fn secs(d: Duration) -> f64 {
     (d.as_secs_f64() * 1000.0).round() / 1000.0
-}
-
-fn run_job(
-    engine: &Engine,
-    st: &Settings,
-    work: &Path,
-    month: u32,
-    day: u32,
-    variant: &str,
-    xml: Option<&Path>,
-    pb: &ProgressBar,
-) -> JobResult {
-    let mut r = JobResult::default();
-    let res = (|| -> anyhow::Result<()> {
-        let pane = |samples| match variant {
-            "cfs" => match xml {
-                Some(x) => Ok(Pane::Cfs {
-                    xml: x.to_path_buf(),
-                    settings: MkillumSettings {
-                        samples,
-                        ..Default::default()
-                    },
-                }),
-                None => Err(anyhow!(
-                    "no BSDF file for the CFS (the sample could not be made)"
-                )),
-            },
-            _ => Ok(Pane::Glass {
-                transmittance: GLASS_T,
-            }),
-        };
-        let bo = scene::BuildOptions {
-            mkillum: None,
-            mkillum_options: st.mkillum.clone(),
-        };
-        let scene = Scene::new()
-            .room(room())
-            .window(lower_window())
-            .window(upper_window(pane(st.samples)?))
-            .sky(sky(month, day));
-        pb.set_message(format!(
-            "{variant}: scene{}",
-            if variant == "cfs" { " + mkillum" } else { "" }
-        ));
-        let built = scene.build(engine, &work.join("scene"), &bo)?;
-        for (k, d) in &built.timings {
-            r.times.push((k.clone(), secs(*d)));
-        }
-        if let Some(s) = &built.sky {
-            r.sun_altitude = s.sun_altitude;
-            r.sun_azimuth = s.sun_azimuth;
-            r.sun_direction = s.sun_direction;
-            r.sun_incident_upper = sun_on_upper_window(&s.text);
-        }
-        pb.inc(1);
-        pb.set_message(format!("{variant}: rpict"));
-        let t = Instant::now();
-        let pic = built.render(
-            engine,
-            &view(),
-            st.x,
-            st.y,
-            &st.render,
-            &work.join("view.hdr"),
-        )?;
-        r.times.push(("rpict".into(), secs(t.elapsed())));
-        r.picture = Some(pic);
-        pb.inc(1);
-        pb.set_message(format!("{variant}: rtrace grids"));
-        let t = Instant::now();
-        let rm = room();
-        r.workplane = Some(built.illuminance(
-            engine,
-            &Grid::work_plane(&rm, 0.8, st.spacing, 0.5),
-            &st.grid,
-        )?);
-        r.ceiling =
-            Some(built.illuminance(engine, &Grid::ceiling(&rm, st.spacing, 0.5), &st.grid)?);
-        r.floor = Some(built.illuminance(engine, &Grid::floor(&rm, st.spacing, 0.5), &st.grid)?);
-        r.times.push(("rtrace grids".into(), secs(t.elapsed())));
-        pb.inc(1);
-        // The sun alone: no sky glows, direct calculation only.
-        pb.set_message(format!("{variant}: sun only"));
-        let t = Instant::now();
-        // The lower window is closed here, so all light in the room came through the upper one.
-        let sun_scene = Scene::new()
-            .room(room())
-            .window(upper_window(pane(st.samples.min(2000))?))
-            .sky(sky(month, day))
-            .sun_only(true);
-        let sb = sun_scene.build(engine, &work.join("sun_only"), &bo)?;
-        let grids = Grid::room_surfaces(&room(), 0.05);
-        r.sun_flux_upper = Some(sb.flux(
-            engine,
-            &grids,
-            &RenderOptions {
-                ab: Some(0),
-                ..Default::default()
-            },
-        )?);
-        r.times.push(("sun-only run".into(), secs(t.elapsed())));
-        pb.inc(1);
-        Ok(())
-    })();
-    if let Err(e) = res {
-        r.error = Some(format!("{e:#}"));
-    }
-    r
 }
 
 fn stats(g: &Option<GridValues>) -> Value {
@@ -519,7 +181,7 @@ pub fn run(opts: &Options) -> anyhow::Result<(Value, bool)> {
                     pb.enable_steady_tick(Duration::from_millis(200));
                     let (key, _, m, day) = DATES[d];
                     let work = work_root.join(format!("{key}_{}", VARIANTS[v].0));
-                    let r = run_job(engine, &st, &work, m, day, VARIANTS[v].0, xml, pb);
+                    let r = run_job(engine, &st, spacing(opts.quick), &work, m, day, VARIANTS[v].0, xml, pb);
                     match &r.error {
                         None => {
                             log_line(opts.progress, pb, "done");
@@ -709,7 +371,7 @@ pub fn run(opts: &Options) -> anyhow::Result<(Value, bool)> {
             "error": sample.error,
             "seconds": t_sample,
         },
-        "assumptions": assumptions(&st),
+        "assumptions": assumptions(&st, spacing(opts.quick)),
         "share_definition": "ceiling share = mean illuminance on the ceiling (sensors 5 mm under it, facing down) / (that + mean work-plane illuminance at 0.8 m), both from rtrace -I over the same grid",
         "sun_definition": "sun through upper window = light flux (lm) from the sun alone (sky and ground glows removed, lower window closed) landing directly (-ab 0) on floor, ceiling and walls, summed over 5 cm sensor cells",
         "dates": dates_json,
@@ -726,205 +388,3 @@ pub fn run(opts: &Options) -> anyhow::Result<(Value, bool)> {
     Ok((summary, complete))
 }
 
-fn assumptions(st: &Settings) -> Value {
-    let r = room();
-    json!([
-        format!("Room (assumed; the paper gives only the upper window): {} m wide (x, west→east), {} m deep (y, façade at y = 0 facing south), {} m high.", r.width, r.depth, r.height),
-        format!("Materials (assumed): ceiling white, reflectance {}; walls {}; floor grey {}; all Lambertian (Radiance plastic).", r.ceiling, r.walls, r.floor),
-        format!("Lower window (assumed): x 0.1–3.35 m, z 0.8–2.05 m, double glazing as one Radiance glass surface with normal transmittance {GLASS_T}."),
-        "Upper window (paper, Table 2): (0.1,0,2.7) (3.35,0,2.7) (3.35,0,2.1) (0.1,0,2.1), normal into the room.".to_string(),
-        format!("CFS: `#@mkillum i=void c=d d=<xml> s={} l+ u=+Z` (the paper's settings{}), run by cfsrad's mkillum.", st.samples, if st.samples < 40000 { ", samples scaled down for --quick" } else { "" }),
-        "CFS data: SYNTHETIC Lumitop-like sample (part diffuse, part redirected upward for low and middle sun, little transmission for high sun); the measured Lumitop data are not available.".to_string(),
-        "Sky: CIE clear sky with sun (gensky +s) for Lausanne, 46.52° N 6.57° E, 12:00 CET (UTC+1); ground reflectance 0.2 (gensky default); sky and ground as glow sources.".to_string(),
-        format!("Reference: the same office with plain double glazing (transmittance {GLASS_T}) in the upper window."),
-        format!("Rendering: rpict {} × {}, {}; sensor grids: rtrace -I, {} m spacing, 0.5 m from the walls, {}.", st.x, st.y, st.render.to_args().join(" "), st.spacing, st.grid.to_args().join(" ")),
-    ])
-}
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
-fn num(v: &Value, digits: usize) -> String {
-    match v.as_f64() {
-        Some(x) => format!("{x:.digits$}"),
-        None => "–".into(),
-    }
-}
-
-/// index.html: everything side by side.
-pub fn page(s: &Value) -> String {
-    let mut h = String::new();
-    h += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>cfsrad demo: LESO office</title>\n<style>\n";
-    h +=
-        "body{font-family:DejaVu Sans,Arial,sans-serif;margin:1.5em;max-width:1400px;color:#222}\n";
-    h += "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:4px 8px;vertical-align:top}\n";
-    h += "th{background:#eee}.err{color:#b00;font-weight:bold;white-space:pre-wrap}.warn{background:#fff3cd;padding:0.6em;border:1px solid #e0c060}\n";
-    h += "img{width:100%;max-width:660px;display:block}table.pair{table-layout:fixed;width:100%}figure{margin:0}figcaption{font-size:85%;color:#555}\n</style></head><body>\n";
-    h += &format!("<h1>{}</h1>\n", esc(s["title"].as_str().unwrap_or("")));
-    h += "<p class=\"warn\"><b>Synthetic sample.</b> The complex fenestration system shown here is a <b>synthetic Lumitop-like</b> BTDF data set generated by <code>cfsrad synth</code>, not EPFL's measured Lumitop data. Room, materials and sky are assumptions listed below.</p>\n";
-    if s["quick"].as_bool() == Some(true) {
-        h += "<p><b>Quick run</b> (<code>--quick</code>): small pictures, few samples; values are noisy.</p>\n";
-    }
-    if s["complete"].as_bool() != Some(true) {
-        h += "<p class=\"err\">Some steps failed; see the messages below.</p>\n";
-    }
-    let sm = &s["sample"];
-    h += "<h2>The sample</h2>\n<table>";
-    h += &format!(
-        "<tr><th>data</th><td>{} IEA 21 files ({})</td></tr>",
-        sm["files"],
-        esc(sm["description"].as_str().unwrap_or(""))
-    );
-    h += &format!(
-        "<tr><th>converted</th><td><code>{}</code>, {}</td></tr>",
-        esc(sm["xml"].as_str().unwrap_or("")),
-        esc(sm["matrix"].as_str().unwrap_or(""))
-    );
-    h += &format!(
-        "<tr><th>transmittance at normal incidence</th><td>{}</td></tr>",
-        num(&sm["tau_normal"], 3)
-    );
-    for d in s["dates"].as_array().into_iter().flatten() {
-        h += &format!(
-            "<tr><th>transmittance for the noon sun, {}</th><td>{}</td></tr>",
-            esc(d["label"].as_str().unwrap_or("")),
-            num(&d["tau_sample_for_sun"], 3)
-        );
-    }
-    if let Some(e) = sm["error"].as_str() {
-        h += &format!("<tr><th>error</th><td class=\"err\">{}</td></tr>", esc(e));
-    }
-    h += "</table>\n";
-    h += "<h2>Results at 12:00 CET</h2>\n";
-    h += &format!(
-        "<p>{}.<br>{}.</p>\n",
-        esc(s["share_definition"].as_str().unwrap_or("")),
-        esc(s["sun_definition"].as_str().unwrap_or(""))
-    );
-    h += "<table><tr><th>date</th><th>sun</th><th>variant</th><th>work plane mean / min / max (lx)</th><th>uniformity</th><th>ceiling mean (lx)</th><th>ceiling share</th><th>sun through upper window (lm)</th><th>share of the sun on it</th></tr>\n";
-    for d in s["dates"].as_array().into_iter().flatten() {
-        for (k, (vk, _)) in VARIANTS.iter().enumerate() {
-            let v = &d["variants"][vk];
-            h += "<tr>";
-            if k == 0 {
-                h += &format!(
-                    "<td rowspan=\"2\">{}</td><td rowspan=\"2\">altitude {}°, azimuth {}° (west of south)</td>",
-                    esc(d["label"].as_str().unwrap_or("")),
-                    num(&d["sun_altitude_deg"], 1),
-                    num(&d["sun_azimuth_deg_west_of_south"], 1)
-                );
-            }
-            h += &format!(
-                "<td>{vk}</td><td>{} / {} / {}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                num(&v["workplane"]["mean_lux"], 0),
-                num(&v["workplane"]["min_lux"], 0),
-                num(&v["workplane"]["max_lux"], 0),
-                num(&v["workplane"]["uniformity"], 3),
-                num(&v["ceiling"]["mean_lux"], 0),
-                num(&v["ceiling_share"], 3),
-                num(&v["sun_through_upper_window_lm"], 0),
-                match (
-                    v["sun_through_upper_window_lm"].as_f64(),
-                    d["sun_on_upper_window_lm"].as_f64()
-                ) {
-                    (Some(a), Some(b)) if b > 0.0 => format!("{:.3}", a / b),
-                    _ => "–".into(),
-                }
-            );
-        }
-    }
-    h += "</table>\n";
-    for d in s["dates"].as_array().into_iter().flatten() {
-        h += &format!(
-            "<h2>{}</h2>\n<p><code>gensky {}</code>: sun at {}° altitude, {}° west of south; {} lm of direct sun fall on the upper window from outside.</p>\n<table class=\"pair\"><tr>",
-            esc(d["label"].as_str().unwrap_or("")),
-            esc(d["gensky"].as_str().unwrap_or("")),
-            num(&d["sun_altitude_deg"], 1),
-            num(&d["sun_azimuth_deg_west_of_south"], 1),
-            num(&d["sun_on_upper_window_lm"], 0)
-        );
-        for (vk, label) in VARIANTS {
-            h += &format!("<th>{}</th>", esc(label));
-            let _ = vk;
-        }
-        h += "</tr>\n";
-        for (file, cap) in [
-            (
-                "png",
-                "interior view from the façade into the room, east on the right (same exposure for both)",
-            ),
-            ("luminance_png", "luminance, false colour (cd/m²)"),
-            ("workplane_png", "work-plane illuminance at 0.8 m (lux)"),
-        ] {
-            h += "<tr>";
-            for (vk, _) in VARIANTS {
-                let v = &d["variants"][vk];
-                match v["files"][file].as_str() {
-                    Some(f) => {
-                        h += &format!(
-                            "<td><figure><img src=\"{}\" alt=\"{} {}\"><figcaption>{}</figcaption></figure></td>",
-                            esc(f),
-                            esc(vk),
-                            esc(cap),
-                            esc(cap)
-                        )
-                    }
-                    None => match v["error"].as_str() {
-                        Some(e) => h += &format!("<td class=\"err\">{}</td>", esc(e)),
-                        None => h += "<td>–</td>",
-                    },
-                }
-            }
-            h += "</tr>\n";
-        }
-        h += "<tr>";
-        for (vk, _) in VARIANTS {
-            let v = &d["variants"][vk];
-            let times: Vec<String> = v["times_s"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .map(|t| {
-                    format!(
-                        "{} {:.1} s",
-                        t["step"].as_str().unwrap_or(""),
-                        t["seconds"].as_f64().unwrap_or(0.0)
-                    )
-                })
-                .collect();
-            let links: Vec<String> = v["files"]
-                .as_object()
-                .into_iter()
-                .flatten()
-                .filter(|(k, _)| k.ends_with("csv") || *k == "hdr")
-                .map(|(k, f)| {
-                    format!(
-                        "<a href=\"{}\">{}</a>",
-                        esc(f.as_str().unwrap_or("")),
-                        esc(k)
-                    )
-                })
-                .collect();
-            h += &format!(
-                "<td><small>{}<br>files: {}</small></td>",
-                esc(&times.join(", ")),
-                links.join(" ")
-            );
-        }
-        h += "</tr></table>\n";
-    }
-    h += "<h2>Assumptions</h2>\n<ul>\n";
-    for a in s["assumptions"].as_array().into_iter().flatten() {
-        h += &format!("<li>{}</li>\n", esc(a.as_str().unwrap_or("")));
-    }
-    h += &format!(
-        "</ul>\n<p><small>Engine: {}. Total time {:.1} s. Data: <a href=\"summary.json\">summary.json</a>.</small></p>\n</body></html>\n",
-        esc(s["engine"].as_str().unwrap_or("")),
-        s["total_seconds"].as_f64().unwrap_or(0.0)
-    );
-    h
-}
