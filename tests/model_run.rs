@@ -309,7 +309,7 @@ fn cabinet(dir: &Path) {
     let o = engine().command("oconv").current_dir(dir).arg("cabinet.rad").output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     std::fs::write(dir.join("cabinet.oct"), o.stdout).unwrap();
-    write(dir, "furniture.rad", "void instance cabinet\n4 cabinet.oct -t 1.5 2\n0\n0\n");
+    write(dir, "furniture.rad", "void instance cabinet\n5 cabinet.oct -t 1.5 2 0\n0\n0\n");
 }
 
 #[test]
