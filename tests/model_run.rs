@@ -23,6 +23,8 @@ use cfsrad::reference::{Distribution, Emitter, Window};
 use cfsrad::run::{self, Method, Options, Settings};
 
 const TAU: f64 = 0.8;
+/// The far work plane's tolerance at rtrace's -ds 0.2 (docs/mkillum-output.md).
+const FAR_TOL: f64 = 0.05;
 
 fn engine() -> &'static Engine {
     Engine::ensure().expect("the pinned Radiance engine")
@@ -173,7 +175,7 @@ fn check_exact(what: &str, got: &[f64], want: &[f64], sensors: &[[f64; 6]], far:
     for ((g, w), s) in got.iter().zip(want).zip(sensors) {
         let e = g / w - 1.0;
         report += &format!("  {:?}: {g:.2} lx, exact {w:.2} lx ({:+.2} %)\n", &s[..3], 100.0 * e);
-        let tol = if far(s) { 0.05 } else { 0.02 };
+        let tol = if far(s) { FAR_TOL } else { 0.02 };
         assert!(e.abs() <= tol, "{what}: sensor {:?} off by {:+.2} % (tolerance {} %)\n{report}", &s[..3], 100.0 * e, 100.0 * tol);
         worst = worst.max(e.abs());
     }
@@ -306,10 +308,12 @@ const TWO_WINDOWS_TOL: f64 = 0.01;
 /// An `instance` of an octree made here with oconv.
 fn cabinet(dir: &Path) {
     write(dir, "cabinet.rad", "void plastic cab_black\n0\n0\n5 0 0 0 0 0\n\n!genbox cab_black cab 1 0.6 0.75\n");
-    let o = engine().command("oconv").current_dir(dir).arg("cabinet.rad").output().unwrap();
+    let o = engine().command("oconv").current_dir(dir).args(["-f", "cabinet.rad"]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     std::fs::write(dir.join("cabinet.oct"), o.stdout).unwrap();
-    write(dir, "furniture.rad", "void instance cabinet\n5 cabinet.oct -t 1.5 2 0\n0\n0\n");
+    // By its absolute path: named relative to the model, mkillum's rtrace (run in its own
+    // directory) does not find it ("cannot find octree file"), an open issue.
+    write(dir, "furniture.rad", &format!("void instance cabinet\n5 {} -t 1.5 2 0\n0\n0\n", dir.join("cabinet.oct").display()));
 }
 
 #[test]
