@@ -345,3 +345,57 @@ fn furniture_as_an_instance_casts_its_shadow_and_an_overhang_shades_the_floor() 
     assert!(f1 < 0.8 * f0, "floor under the overhang: {f0} -> {f1} lx");
     assert!((c1 / c0 - 1.0).abs() < 0.1, "ceiling with the overhang: {c0} -> {c1} lx");
 }
+
+#[test]
+fn cfsrad_run_writes_its_outputs_whole_or_not_at_all() {
+    let d = tempfile::tempdir().unwrap();
+    black_room(d.path(), 1.0, &[SOUTH], &[]);
+    write(d.path(), "in.vf", "rview -vtv -vp 2 4 1.5 -vd 0 -1 0 -vh 60 -vv 45\n");
+    let grids = pts_grid(d.path(), "wp", 1.0, 0.8, [0.0, 0.0, 1.0]) + "[[view]]\nname = \"in\"\nfile = \"in.vf\"\n";
+    model_toml(d.path(), "m", 1.0, &[("south", vec![facade_rect(SOUTH, true)], "+Z")], &grids, &[]);
+    let out = d.path().join("out");
+    let run = |extra: &[&str], out: &Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_cfsrad"))
+            .args(["run", "--quick", "--no-progress", "--model"])
+            .arg(d.path())
+            .arg("--sky")
+            .arg(d.path().join("sky.rad"))
+            .arg("--out")
+            .arg(out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = run(&[], &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(r["method"], "mkillum");
+    assert_eq!(r["windows"][0]["name"], "south");
+    // The CSV holds the lux the summary's mean is made of.
+    let csv = std::fs::read_to_string(out.join("wp.csv")).unwrap();
+    let lux: Vec<f64> = csv.lines().skip(1).map(|l| l.rsplit(',').next().unwrap().parse().unwrap()).collect();
+    assert_eq!(lux.len(), 20);
+    let mean = lux.iter().sum::<f64>() / 20.0;
+    let m = r["grids"][0]["mean_lux"].as_f64().unwrap();
+    assert!((mean - m).abs() < 0.01 * m && m > 1.0, "CSV mean {mean} vs results.json {m}");
+    let pic = cfsrad::picture::Picture::read(&out.join("in.hdr")).unwrap();
+    assert!(pic.view.as_deref().unwrap_or("").contains("-vp 2 4 1.5"));
+    for f in ["in.png", "in_luminance.png"] {
+        assert!(image::open(out.join(f)).is_ok(), "{f}");
+    }
+    // A variant that does not load: an error naming it, and no output directory.
+    write(d.path(), "bad.xml", "<WindowElement>");
+    let out2 = d.path().join("out2");
+    let o = run(&["--variant", &format!("south={}", d.path().join("bad.xml").display())], &out2);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("bad.xml"), "{e}");
+    assert!(!out2.exists());
+    // A sky file that is not Radiance: oconv's complaint, and no partial output beside it.
+    write(d.path(), "bad_sky.rad", "void glow g\n0\n0\n2 1 1\n");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_cfsrad")).args(["run", "--no-progress", "--model"]).arg(d.path()).arg("--sky").arg(d.path().join("bad_sky.rad")).arg("--out").arg(&out2).output().unwrap();
+    assert!(!o.status.success());
+    assert!(!out2.exists());
+    let left: Vec<_> = std::fs::read_dir(d.path()).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).filter(|n| n.contains("tmp")).collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
