@@ -391,8 +391,8 @@ fn cfsrad_run_writes_its_outputs_whole_or_not_at_all() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("bad.xml"), "{e}");
     assert!(!out2.exists());
-    // A sky file that is not Radiance: oconv's complaint, and no partial output beside it.
-    write(d.path(), "bad_sky.rad", "void glow g\n0\n0\n2 1 1\n");
+    // A sky file oconv refuses (an undefined modifier): an error, and no partial output.
+    write(d.path(), "bad_sky.rad", "nosuch_mat source sky\n0\n0\n4 0 0 1 360\n");
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_cfsrad")).args(["run", "--no-progress", "--model"]).arg(d.path()).arg("--sky").arg(d.path().join("bad_sky.rad")).arg("--out").arg(&out2).output().unwrap();
     assert!(!o.status.success());
     assert!(!out2.exists());
