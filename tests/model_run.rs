@@ -114,8 +114,11 @@ fn scaled(v: &[[f64; 3]], s: f64) -> Vec<[f64; 3]> {
     v.iter().map(|p| [p[0] * s, p[1] * s, p[2] * s]).collect()
 }
 
-/// `[[window]]` entries: (name, file, polygons in metres, up).
-fn model_toml(dir: &Path, units: &str, s: f64, windows: &[(&str, Vec<Vec<[f64; 3]>>, &str)], grids: &str, extra_scene: &[&str]) -> PathBuf {
+/// A `[[window]]`: name, polygons (metres), up.
+type WindowSpec<'a> = (&'a str, Vec<Vec<[f64; 3]>>, &'a str);
+
+/// `[[window]]` entries (name, polygons in metres, up), written to `<name>.rad`.
+fn model_toml(dir: &Path, units: &str, s: f64, windows: &[WindowSpec], grids: &str, extra_scene: &[&str]) -> PathBuf {
     let mut scene = vec!["\"room.rad\"".to_string()];
     scene.extend(extra_scene.iter().map(|f| format!("\"{f}\"")));
     let mut t = format!("[model]\nname = \"t\"\nunits = \"{units}\"\nmaterials = []\nscene = [{}]\n\n", scene.join(", "));
@@ -283,7 +286,7 @@ fn two_identical_cfs_windows_give_twice_one_windows_light() {
         let holes: Vec<[f64; 4]> = wins.iter().map(|w| w.1).collect();
         black_room(d.path(), 1.0, &holes, &[]);
         let grids = pts_grid(d.path(), "wp", 1.0, 0.8, [0.0, 0.0, 1.0]);
-        let ws: Vec<(&str, Vec<Vec<[f64; 3]>>, &str)> = wins.iter().map(|(n, h)| (*n, vec![facade_rect(*h, true)], "+Z")).collect();
+        let ws: Vec<WindowSpec> = wins.iter().map(|(n, h)| (*n, vec![facade_rect(*h, true)], "+Z")).collect();
         let toml = model_toml(d.path(), "m", 1.0, &ws, &grids, &[]);
         runs.push(run_model(&toml, &black_room_options()).remove(0));
     }
