@@ -402,3 +402,26 @@ fn cfsrad_run_writes_its_outputs_whole_or_not_at_all() {
     let left: Vec<_> = std::fs::read_dir(d.path()).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).filter(|n| n.contains("tmp")).collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+/// Upstream's BSDF material on the same window: found by ambient rays (-ab 1 here, the run
+/// adds one), so noisy; its mean over the work plane against the exact mean.
+#[test]
+fn the_bsdf_method_gives_the_exact_mean_within_its_noise() {
+    let d = tempfile::tempdir().unwrap();
+    black_room(d.path(), 1.0, &[SOUTH], &[]);
+    let grids = pts_grid(d.path(), "wp", 1.0, 0.8, [0.0, 0.0, 1.0]);
+    let toml = model_toml(d.path(), "m", 1.0, &[("south", vec![facade_rect(SOUTH, false)], "+Z")], &grids, &[]);
+    let mut opts = black_room_options();
+    opts.method = Method::Bsdf;
+    opts.settings.grid = RenderOptions { ab: Some(0), ad: Some(4096), as_: Some(0), aa: Some(0.0), ..Default::default() };
+    let r = run_model(&toml, &opts);
+    let pane = facing(&facade_rect(SOUTH, true), [0.0, 1.0, 0.0]);
+    let want = exact(std::slice::from_ref(&pane), [0.0, 0.0, 1.0], &r[0].1);
+    let (g, w) = (r[0].2.iter().sum::<f64>() / 20.0, want.iter().sum::<f64>() / 20.0);
+    let (mean, worst) = rel(&r[0].2, &want);
+    eprintln!("figure bsdf method: mean {g:.2} lx, exact {w:.2} lx ({:+.2} %); per sensor mean |err| {:.2} %, worst {:.2} %", 100.0 * (g / w - 1.0), 100.0 * mean, 100.0 * worst);
+    assert!((g / w - 1.0).abs() < BSDF_MEAN_TOL, "BSDF material: mean {g} lx vs exact {w} lx");
+}
+
+/// The BSDF material's work-plane mean at -ad 4096 (see the figure line).
+const BSDF_MEAN_TOL: f64 = 0.05;
