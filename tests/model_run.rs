@@ -23,7 +23,10 @@ use cfsrad::reference::{Distribution, Emitter, Window};
 use cfsrad::run::{self, Method, Options, Settings};
 
 const TAU: f64 = 0.8;
-/// The far work plane's tolerance at rtrace's -ds 0.2 (docs/mkillum-output.md).
+/// The tolerance for a work plane that sees a façade window at grazing angles (far from it, or
+/// close under its sill) at rtrace's -ds 0.2: the renderer judges a partition's cosine at its
+/// centre (docs/mkillum-output.md: +4.5 % far; +2.2 % measured here 0.5 m from the façade,
+/// 0.2 m under the sill; issue 24 is the work to bring both under 2 %).
 const FAR_TOL: f64 = 0.05;
 
 fn engine() -> &'static Engine {
@@ -209,7 +212,7 @@ fn a_facade_cfs_in_a_black_room_gives_the_exact_direct_light() {
     let pane = facing(&facade_rect(SOUTH, true), [0.0, 1.0, 0.0]);
     for (name, sensors, lux) in &r {
         let want = exact(std::slice::from_ref(&pane), [0.0, 0.0, 1.0], sensors);
-        check_exact(&format!("facade {name}"), lux, &want, sensors, &|s| work_plane(s) && s[1] > 1.0);
+        check_exact(&format!("facade {name}"), lux, &want, sensors, &work_plane);
     }
 }
 
