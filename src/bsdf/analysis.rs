@@ -27,7 +27,7 @@ impl Default for Options {
 pub struct Reciprocity {
     /// Per pair, in %: for `symmetry`, |f(o,i) − f(i,o)| / ((f(o,i) + f(i,o)) / 2) over the
     /// pairs o ≠ i where either value is above 1e-6 of the matrix maximum; for
-    /// [`FileReciprocity`], checkBSDF's |a − b| / max(a, b).
+    /// [`FileReciprocity`], checkBSDF's |a − b| / (max(a, b) + 1e-6).
     pub min_pct: f64,
     pub avg_pct: f64,
     pub max_pct: f64,
@@ -53,8 +53,8 @@ pub struct Report {
     pub negative_values: usize,
     /// Most negative value (0 if none).
     pub most_negative: f64,
-    /// π · (smallest value, negatives taken as 0): the part upstream `checkBSDF` reports as
-    /// "Lambertian".
+    /// π · [`lambertian_part`]: what upstream `checkBSDF` reports as "Lambertian" (0 when
+    /// π · the smallest value is below 1 %).
     pub lambertian: f64,
     /// Columns with τ > 1 + tolerance, with their τ.
     pub energy_violations: Vec<(usize, f64)>,
@@ -110,7 +110,6 @@ pub fn analyse(c: &Component, opts: &Options) -> Report {
         }
         min_h = min_h.min(t);
     }
-    let min_value = m0.data.iter().copied().fold(f64::INFINITY, f64::min).max(0.0);
     let energy_violations =
         hemispherical.iter().enumerate().filter(|(_, t)| **t > 1.0 + opts.tolerance).map(|(i, t)| (i, *t)).collect();
     let symmetry = (m.cols.same_definition(&m.rows) && m.cols.name() == m.rows.name()).then(|| symmetry(m));
@@ -127,7 +126,7 @@ pub fn analyse(c: &Component, opts: &Options) -> Report {
         min_hemispherical: if min_h.is_finite() { min_h } else { 0.0 },
         negative_values,
         most_negative,
-        lambertian: if min_value.is_finite() { PI * min_value } else { 0.0 },
+        lambertian: PI * lambertian_part(m0),
         energy_violations,
         symmetry,
     }
@@ -212,29 +211,65 @@ fn reversed_like(a: &Matrix, b: &Matrix) -> Matrix {
     }
 }
 
-/// checkBSDF's statistic over the pairs where both values exceed 1e-4 sr⁻¹ (its threshold):
-/// |a − b| / max(a, b) in %, where b is the value for the reversed path.
-fn pair_stats(a: &Matrix, b_reversed: &Matrix) -> Reciprocity {
-    let (mut lo, mut hi, mut sum, mut pairs) = (f64::INFINITY, 0.0f64, 0.0, 0usize);
-    for (x, y) in a.data.iter().zip(&b_reversed.data) {
-        if *x <= 1e-4 || *y <= 1e-4 {
-            continue;
+/// Below this a value takes no part in checkBSDF's reciprocity statistic (both values of a
+/// pair must exceed it; sr⁻¹). Measured: 0.99e-4 never counts, 1.3e-4 always, 1e-4 itself
+/// (just below in float) on some pairs only (docs/bsdf-files.md).
+pub const PAIR_FLOOR: f64 = 1e-4;
+/// checkBSDF divides by max(a, b) + 1e-6 (measured: a 1e-4 / 3e-4 pair gives 66.4 %).
+const PAIR_EPS: f64 = 1e-6;
+/// A block whose largest hemispherical value is at most this counts as missing (checkBSDF
+/// prints 0 0 0): measured between 0.099991 % and 0.100065 %.
+pub const BLOCK_FLOOR: f64 = 1e-3;
+/// Upstream splits the smallest value off as a Lambertian part only when π × it reaches 1 %
+/// ("Lambertian" 0.0 below): measured between π·min = 0.0099996 and 0.0099997.
+const LAMBERTIAN_FLOOR: f64 = 0.009_999_65;
+
+/// The part of a block that upstream splits off as Lambertian (sr⁻¹): its smallest value,
+/// negatives taken as 0, when π × that is at least 1 %; else 0 (the block stays whole).
+pub fn lambertian_part(m: &Matrix) -> f64 {
+    let min = m.data.iter().copied().fold(f64::INFINITY, f64::min).max(0.0);
+    if min.is_finite() && PI * min >= LAMBERTIAN_FLOOR { min } else { 0.0 }
+}
+
+/// The running min / mean / max of checkBSDF's per-pair error.
+#[derive(Default)]
+pub(crate) struct PairStats {
+    lo: f64,
+    hi: f64,
+    sum: f64,
+    pairs: usize,
+}
+
+impl PairStats {
+    /// |a − b| / (max(a, b) + 1e-6) in %, for a pair whose values both exceed the floor.
+    pub(crate) fn add(&mut self, a: f64, b: f64) {
+        if a <= PAIR_FLOOR || b <= PAIR_FLOOR {
+            return;
         }
-        let e = 100.0 * (x - y).abs() / x.max(*y);
-        lo = lo.min(e);
-        hi = hi.max(e);
-        sum += e;
-        pairs += 1;
+        let e = 100.0 * (a - b).abs() / (a.max(b) + PAIR_EPS);
+        self.lo = if self.pairs == 0 { e } else { self.lo.min(e) };
+        self.hi = self.hi.max(e);
+        self.sum += e;
+        self.pairs += 1;
     }
-    if pairs == 0 {
-        return Reciprocity { min_pct: 0.0, avg_pct: 0.0, max_pct: 0.0, pairs: 0 };
+    pub(crate) fn finish(&self) -> Reciprocity {
+        if self.pairs == 0 {
+            return Reciprocity { min_pct: 0.0, avg_pct: 0.0, max_pct: 0.0, pairs: 0 };
+        }
+        Reciprocity { min_pct: self.lo, avg_pct: self.sum / self.pairs as f64, max_pct: self.hi, pairs: self.pairs }
     }
-    Reciprocity { min_pct: lo, avg_pct: sum / pairs as f64, max_pct: hi, pairs }
+}
+
+/// Largest hemispherical value of a block, negatives as 0 (for [`BLOCK_FLOOR`]).
+fn max_hemispherical(m: &Matrix) -> f64 {
+    let mut c = m.clone();
+    clamp_negative(&mut c);
+    hemispherical(&c).into_iter().fold(0.0, f64::max)
 }
 
 /// Helmholtz reciprocity across a file's blocks, as checkBSDF's "Reciprocity Error" table:
 /// transmission front against back, each reflection against itself. `None` where a block is
-/// missing (checkBSDF prints 0 0 0 there).
+/// missing; `pairs` 0 where no pair counts (checkBSDF prints 0 0 0 for both).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FileReciprocity {
     pub transmission: Option<Reciprocity>,
@@ -242,30 +277,85 @@ pub struct FileReciprocity {
     pub reflection_back: Option<Reciprocity>,
 }
 
-/// Upstream's matrix case: for every pair (o, i) of the block, the value against the
-/// reversed path's value. checkBSDF also adds pseudo-random direction pairs, which weight
-/// large patches more; the figures agree to a few tenths of a point (docs/bsdf-files.md).
+/// Upstream's matrix case, found by experiment (docs/bsdf-files.md, "checkBSDF's
+/// definition"): every patch pair (o, i) of the block, weighted alike, the front value
+/// f(o, i) as written against the reversed path's value in the back block with the back's
+/// Lambertian part ([`lambertian_part`]) replaced by the front's. A reflection is compared
+/// with itself reversed, so its Lambertian part cancels.
 pub fn file_reciprocity(file: &BsdfFile, w: Wavelength) -> FileReciprocity {
     let get = |d| file.component(d, w).map(|c| &c.matrix);
-    let transmission = match (get(Direction::TransmissionFront), get(Direction::TransmissionBack)) {
-        (Some(f), Some(b)) => {
-            // checkBSDF takes each block's directional part (its values less their minimum)
-            // with the *other* block's Lambertian part (that block's minimum): measured,
-            // docs/bsdf-files.md. Blocks with equal minima are compared as written.
-            let lam = |m: &Matrix| m.data.iter().copied().fold(f64::INFINITY, f64::min).max(0.0);
-            let shift = lam(f) - lam(b);
-            let mut br = reversed_like(f, b);
-            br.data.iter_mut().for_each(|v| *v = v.max(0.0) + shift);
-            Some(pair_stats(f, &br))
+    let pairs = |a: &Matrix, b: &Matrix, shift: f64| {
+        let mut st = PairStats::default();
+        if max_hemispherical(a) > BLOCK_FLOOR && max_hemispherical(b) > BLOCK_FLOOR {
+            let br = reversed_like(a, b);
+            for (x, y) in a.data.iter().zip(&br.data) {
+                st.add(*x, y.max(0.0) + shift);
+            }
         }
+        st.finish()
+    };
+    let transmission = match (get(Direction::TransmissionFront), get(Direction::TransmissionBack)) {
+        (Some(f), Some(b)) => Some(pairs(f, b, lambertian_part(f) - lambertian_part(b))),
         _ => None,
     };
-    let refl = |d| get(d).map(|r| pair_stats(r, &reversed_like(r, r)));
+    let refl = |d| get(d).map(|r| pairs(r, r, 0.0));
     FileReciprocity {
         transmission,
         reflection_front: refl(Direction::ReflectionFront),
         reflection_back: refl(Direction::ReflectionBack),
     }
+}
+
+/// A tensor-tree file's table, computed on the trees themselves (checkBSDF samples its own
+/// pseudo-random direction pairs there): n² incident × n² outgoing directions at the cell
+/// centres of the Shirley–Chiu squares (uniform in projected solid angle), each value
+/// against the reversed path's, as written (upstream compares whole tree values, Lambertian
+/// part included: measured, docs/bsdf-files.md). A transmission block the file lacks is not
+/// compared (checkBSDF prints 0 0 0): made from the other by reciprocity, it would agree by
+/// construction.
+pub fn tree_reciprocity(t: &super::ttree::TreeFile, n: usize) -> FileReciprocity {
+    let get = |d| t.block(d);
+    let same = |d| get(d).map(|b| tree_pairs(b, b, d == Direction::ReflectionBack, n));
+    FileReciprocity {
+        transmission: match (get(Direction::TransmissionFront), get(Direction::TransmissionBack)) {
+            (Some(f), Some(b)) => Some(tree_pairs(f, b, false, n)),
+            _ => None,
+        },
+        reflection_front: same(Direction::ReflectionFront),
+        reflection_back: same(Direction::ReflectionBack),
+    }
+}
+
+/// `fwd` at (in, out) against `rev` at (out, in), Radiance's vectors (in towards the source):
+/// for transmission in below the surface and out above (the front tree's own case), for a
+/// reflection both above (`up`) or both below. Directions are the cell centres of the tree's
+/// own coordinates: an n × n grid of the square for each of in and out, except the incidence
+/// of an isotropic tree, n steps of its radial coordinate (uniform in sin θ).
+fn tree_pairs(fwd: &super::ttree::TreeBlock, rev: &super::ttree::TreeBlock, up: bool, n: usize) -> Reciprocity {
+    let transmission = matches!(fwd.direction, Direction::TransmissionFront | Direction::TransmissionBack);
+    let (s_in, s_out) = if transmission { (-1.0, 1.0) } else if up { (1.0, 1.0) } else { (-1.0, -1.0) };
+    let cell = |k: usize, s: f64| {
+        let d = super::ttree::square_to_disk(((k / n) as f64 + 0.5) / n as f64, ((k % n) as f64 + 0.5) / n as f64);
+        [d[0], d[1], s * (1.0 - d[0] * d[0] - d[1] * d[1]).max(0.0).sqrt()]
+    };
+    let ins: Vec<[f64; 3]> = if fwd.tree.ndim == 3 {
+        (0..n)
+            .map(|k| {
+                let r = 1.0 - (k as f64 + 0.5) / n as f64;
+                [r, 0.0, s_in * (1.0 - r * r).max(0.0).sqrt()]
+            })
+            .collect()
+    } else {
+        (0..n * n).map(|k| cell(k, s_in)).collect()
+    };
+    let outs: Vec<[f64; 3]> = (0..n * n).map(|k| cell(k, s_out)).collect();
+    let mut st = PairStats::default();
+    for &i in &ins {
+        for &o in &outs {
+            st.add(super::ttree::eval(fwd, i, o), super::ttree::eval(rev, o, i));
+        }
+    }
+    st.finish()
 }
 
 /// How far the two transmission blocks disagree about light coming in, in hemispherical

@@ -23,6 +23,10 @@ pub struct Args {
     pub tolerance: f64,
 }
 
+/// Directions per side of the Shirley–Chiu square for a tree's reciprocity table (48² × 48²
+/// pairs: the average settles to a few hundredths of a point, docs/bsdf-files.md).
+const TREE_PAIR_GRID: usize = 48;
+
 /// What `check` says about a tensor-tree block, computed on the tree itself.
 struct TreeInfo {
     direction: bsdf::Direction,
@@ -38,9 +42,14 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     let (any, mut notes) =
         bsdf::read_any(&args.file).with_context(|| format!("cannot load BSDF {}", args.file.display()))?;
     let mut trees = Vec::new();
+    let mut tree_recip = None;
+    // Whether the file itself holds both transmission blocks (a one-sided tree does not).
+    let mut both_given = true;
     let file = match any {
         bsdf::AnyBsdf::Matrix(f) => f,
         bsdf::AnyBsdf::Tree(t) => {
+            tree_recip = Some(analysis::tree_reciprocity(&t, TREE_PAIR_GRID));
+            both_given = t.block(bsdf::Direction::TransmissionFront).is_some() && t.block(bsdf::Direction::TransmissionBack).is_some();
             // Per-incidence figures in Klems Full, from the tree integrated over its patches.
             let k = crate::basis::standard(crate::basis::KLEMS_FULL);
             let (f, more) = t.to_bsdf_file(&k, &k);
@@ -58,8 +67,10 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     let opts = analysis::Options { tolerance: args.tolerance, clamp_negative: args.clamp_negative };
     let reports: Vec<analysis::Report> = file.components.iter().map(|c| analysis::analyse(c, &opts)).collect();
     let bad = reports.iter().any(|r| !r.energy_violations.is_empty());
-    let recip = analysis::file_reciprocity(&file, bsdf::Wavelength::Visible);
-    let disagreement = analysis::block_disagreement(&file);
+    let recip = tree_recip.unwrap_or_else(|| analysis::file_reciprocity(&file, bsdf::Wavelength::Visible));
+    // A block made from the other by reciprocity (a one-sided tree) is ours, not the user's:
+    // nothing to warn about.
+    let disagreement = analysis::block_disagreement(&file).filter(|_| both_given);
     if args.json {
         let comps: Vec<serde_json::Value> = reports
             .iter()
@@ -95,6 +106,7 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
                          "thickness_m": m.thickness, "width_m": m.width, "height_m": m.height},
             "components": comps,
             "reciprocity": {
+                "method": if trees.is_empty() { "patch pairs" } else { "tree direction pairs" },
                 "transmission": recip.transmission.map(stats_json),
                 "reflection_front": recip.reflection_front.map(stats_json),
                 "reflection_back": recip.reflection_back.map(stats_json),
@@ -124,6 +136,12 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         }
         print_text(&args, &file, &reports);
         print_reciprocity(&recip);
+        if !trees.is_empty() {
+            println!("(tensor tree: the table is computed on the trees, {TREE_PAIR_GRID}^2 x {TREE_PAIR_GRID}^2 direction pairs; checkBSDF samples its own)");
+            if !both_given {
+                println!("(one transmission tree: the other block is made from it by reciprocity, so transmission is not compared, as checkBSDF)");
+            }
+        }
     }
     if let Some(d) = disagreement.as_ref().filter(|d| d.significant()) {
         let cols = &file.component(bsdf::Direction::TransmissionFront, bsdf::Wavelength::Visible).unwrap().matrix.cols;
@@ -164,7 +182,7 @@ fn print_text(args: &Args, file: &bsdf::BsdfFile, reports: &[analysis::Report]) 
             "  hemispherical {what}: max {:.4} (column {}, centre theta {t:.1} phi {p:.1}), min {:.4}",
             r.max_hemispherical, r.max_at, r.min_hemispherical
         );
-        println!("  Lambertian part (pi x smallest value, as checkBSDF): {:.4}", r.lambertian);
+        println!("  Lambertian part (as checkBSDF: pi x smallest value, 0 below 1 %): {:.4}", r.lambertian);
         if r.negative_values > 0 {
             println!(
                 "  negative values: {} (most negative {}){}",
@@ -204,6 +222,7 @@ fn print_reciprocity(r: &analysis::FileReciprocity) {
         ("Exterior Refl", r.reflection_front),
         ("Transmission", r.transmission),
     ] {
+        // checkBSDF prints "0" where no pair counts (a missing block included).
         match x {
             Some(x) if x.pairs > 0 => println!("{label}\t{:5.1}\t{:5.1}\t{:5.1}", x.min_pct, x.avg_pct, x.max_pct),
             _ => println!("{label}\t  0\t  0\t  0"),

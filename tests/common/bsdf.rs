@@ -129,3 +129,20 @@ pub fn wrap_bsdf(dir: &Path, name: &str, kind: &str, comps: &[(Direction, &Matri
     std::fs::write(&path, xml).unwrap();
     path
 }
+
+/// checkBSDF's "Reciprocity Error" rows: (label, [min, avg, max] %), label one of
+/// "Interior Refl", "Exterior Refl", "Transmission" ("0" for a missing block reads as 0).
+pub fn check_bsdf_reciprocity(path: &Path) -> Vec<(String, [f64; 3])> {
+    let mut c = engine().command("checkBSDF");
+    c.arg(path);
+    let text = run(c);
+    let table = text.split("Reciprocity Error").nth(1).unwrap_or_else(|| panic!("no reciprocity table in\n{text}"));
+    table
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split('\t').map(str::trim).collect();
+            (f.len() == 4).then(|| (f[0].to_string(), [1, 2, 3].map(|k| f[k].parse().unwrap())))
+        })
+        .collect()
+}
