@@ -171,9 +171,9 @@ fn two_tree_file_reports_checkbsdfs_figure() {
     assert!(o[1] > 20.0, "{o:?}");
 }
 
-/// checkBSDF samples its own pseudo-random direction pairs on trees; ours is a grid. The
-/// average agrees to this; min and max are single pairs (docs/bsdf-files.md).
-const TREE_TOL: f64 = 1.0;
+/// On a TensorTree4 our grid of direction pairs gives checkBSDF's figures to its last digit
+/// (an isotropic TensorTree3 does not yet: docs/bsdf-files.md).
+const TREE_TOL: f64 = 0.1;
 
 /// A Klems block of `base` everywhere but a zero at (1, 2) (so that its Lambertian part is
 /// 0) and the given (o, i, value) cells.
@@ -199,12 +199,12 @@ fn definition_by_experiment() {
         agree(name, &p, "Transmission", "transmission", 0.1)
     };
     // |a − b| / (max + 1e-6): 1.2e-4 against 1.2e-3 is 89.9 %, not 90.0.
-    let u = row("eps", &probe(0.5, &[(5, 40, 1.2e-4)]), &probe(0.5, &[(5, 40, 1.2e-3)]));
+    let u = row("eps", &probe(0.2, &[(5, 40, 1.2e-4)]), &probe(0.2, &[(5, 40, 1.2e-3)]));
     assert!((u[2] - 89.925).abs() < 0.01, "{u:?}");
     // Both values must exceed 1e-4: 0.99e-4 is left out, 1.3e-4 counts.
-    let u = row("floor-out", &probe(0.5, &[(5, 40, 0.99e-4)]), &probe(0.5, &[(5, 40, 3e-4)]));
+    let u = row("floor-out", &probe(0.2, &[(5, 40, 0.99e-4)]), &probe(0.2, &[(5, 40, 3e-4)]));
     assert_eq!(u[2], 0.0);
-    let u = row("floor-in", &probe(0.5, &[(5, 40, 1.3e-4)]), &probe(0.5, &[(5, 40, 3e-4)]));
+    let u = row("floor-in", &probe(0.2, &[(5, 40, 1.3e-4)]), &probe(0.2, &[(5, 40, 3e-4)]));
     assert!(u[2] > 56.0, "{u:?}");
     // A block whose largest hemispherical value is at most 0.1 % gets no statistic.
     let u = row("block-out", &probe(3.15e-4, &[]), &probe(5e-3, &[]));
