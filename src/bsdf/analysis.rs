@@ -215,7 +215,7 @@ fn reversed_like(a: &Matrix, b: &Matrix) -> Matrix {
 /// pair must exceed it; sr⁻¹). Measured: 0.99e-4 never counts, 1.3e-4 always, 1e-4 itself
 /// (just below in float) on some pairs only (docs/bsdf-files.md).
 pub const PAIR_FLOOR: f64 = 1e-4;
-/// checkBSDF divides by max(a, b) + 1e-6 (measured: a 1e-4 / 3e-4 pair gives 66.4 %).
+/// checkBSDF divides by max(a, b) + 1e-6 (measured: 1.2e-4 against 1.2e-3 gives 89.9 %).
 const PAIR_EPS: f64 = 1e-6;
 /// A block whose largest hemispherical value is at most this counts as missing (checkBSDF
 /// prints 0 0 0): measured between 0.099991 % and 0.100065 %.
