@@ -12,6 +12,7 @@ pub mod geometry;
 pub mod interp;
 pub mod options;
 pub mod output;
+pub mod reflection;
 pub mod sampling;
 pub mod scene;
 pub mod sources;
@@ -175,6 +176,9 @@ pub fn run(args: &MkillumArgs) -> Result<Summary, Error> {
     })
 }
 
+/// A file's transmission matrix for mkillum, its R, G, B matrices, its room-side reflection.
+type Loaded = (bsdf::Matrix, Option<std::sync::Arc<[bsdf::Matrix; 3]>>, Option<reflection::Reflectance>);
+
 /// A file to write when the run has succeeded.
 enum Staged {
     Text(String),
@@ -191,7 +195,7 @@ struct Mkillum<'a> {
     current: usize,
     headed: HashSet<usize>,
     staged: Vec<(PathBuf, Staged)>,
-    bsdfs: HashMap<(PathBuf, options::Block), (bsdf::Matrix, Option<std::sync::Arc<[bsdf::Matrix; 3]>>)>,
+    bsdfs: HashMap<(PathBuf, options::Block), Loaded>,
     candidates: std::cell::OnceCell<Vec<sources::Source>>,
     scratch: tempfile::TempDir,
     delegated: usize,
@@ -366,10 +370,9 @@ impl<'a> Mkillum<'a> {
         Ok(())
     }
 
-    /// The file's transmission for mkillum (Visible), and R, G, B matrices when it has CIE-X
-    /// and CIE-Z blocks for the same direction.
-    #[allow(clippy::type_complexity)]
-    fn load_bsdf(&mut self, name: &str, origin: &str) -> Result<(PathBuf, bsdf::Matrix, Option<std::sync::Arc<[bsdf::Matrix; 3]>>), Error> {
+    /// The file's transmission for mkillum (Visible), R, G, B matrices when it has CIE-X
+    /// and CIE-Z blocks for the same direction, and its room-side reflection.
+    fn load_bsdf(&mut self, name: &str, origin: &str) -> Result<Loaded, Error> {
         let path = if name.starts_with('.') || name.starts_with('/') {
             Some(PathBuf::from(name))
         } else if let Some(rest) = name.strip_prefix('~') {
@@ -401,8 +404,8 @@ impl<'a> Mkillum<'a> {
             });
         };
         let block = self.st.block;
-        if let Some((m, rgb)) = self.bsdfs.get(&(path.clone(), block)) {
-            return Ok((path.clone(), m.clone(), rgb.clone()));
+        if let Some(l) = self.bsdfs.get(&(path.clone(), block)) {
+            return Ok(l.clone());
         }
         let (any, notes) = bsdf::read_any(&path).map_err(|source| Error::Bsdf {
             origin: origin.into(),
@@ -497,14 +500,15 @@ impl<'a> Mkillum<'a> {
             (Some(x), Some(z)) => Some(std::sync::Arc::new(bsdf::colour::rgb_matrices(&x, &m, &z))),
             _ => None,
         };
-        self.bsdfs.insert((path.clone(), block), (m.clone(), rgb.clone()));
-        Ok((path, m, rgb))
+        let loaded = (m, rgb, reflection::room_side(&f));
+        self.bsdfs.insert((path, block), loaded.clone());
+        Ok(loaded)
     }
 
     fn bsdf_surface(&mut self, p: &Prim) -> Result<(), Error> {
         let st = self.st.clone();
         let name = st.bsdf.clone().expect("bsdf set");
-        let (_, matrix, rgb) = self.load_bsdf(&name, &p.origin)?;
+        let (matrix, rgb, refl) = self.load_bsdf(&name, &p.origin)?;
         let bad = |what: String| Error::Surface {
             origin: p.origin.clone(),
             ptype: p.ptype.clone(),
@@ -562,6 +566,11 @@ impl<'a> Mkillum<'a> {
         match output::emit(&em, &mut self.namer, Path::new(".")) {
             Some(e) => {
                 self.out().push_str(&e.text);
+                if let Some(r) = refl {
+                    let rgb = if st.colour == options::Colour::None { [r.grey; 3] } else { r.rgb };
+                    let t = reflection::layer_text(p, &surf, &st.material, rgb);
+                    self.out().push_str(&t);
+                }
                 for (f, t) in e.files {
                     self.staged.push((PathBuf::from(f), Staged::Text(t)));
                 }

@@ -1,0 +1,489 @@
+//! The window as the room sees it (issue 25): a `d=file.xml` surface reflects the room's
+//! light with the file's room-side block, as upstream's BSDF material does.
+//!
+//! - Which block: upstream's BSDF material reflects light arriving on the side its normal
+//!   points to (the room) with `Reflection Back`, not `Reflection Front`.
+//! - Why not the illum's alternate material: the renderer shows it to eye rays only; an
+//!   ambient ray that hits an `illum` sees black, so the reflection would be lost.
+//! - The reflecting layer mkillum writes: against an exact one-bounce answer (a Lambertian
+//!   reflection block lit by a small lamp), against the BSDF material with its transmission
+//!   removed, for eye rays and for the sun's shadow rays.
+//! - Files without a room-side block: the output is exactly what it was.
+#![allow(dead_code, clippy::needless_range_loop)]
+
+#[path = "common/bsdf.rs"]
+mod cb;
+#[path = "common/mkillum.rs"]
+mod cm;
+
+use cfsrad::basis::{self, KLEMS_FULL};
+use cfsrad::bsdf::{Direction, Matrix};
+use std::f64::consts::PI;
+use std::path::Path;
+
+const WINDOW: &str = "polygon win 0 0 12  1 0 1  1 0 2  3 0 2  3 0 1\n";
+const SKY: &str = "void glow skyglow 0 0 4 1 1 1 0\nskyglow source sky 0 0 4 0 0 1 180\n";
+/// Black walls, floor and ceiling around the window x 1..3, z 1..2 in the plane y = 0.
+const ROOM: &str = "void plastic black 0 0 5 0 0 0 0 0
+black polygon s_low 0 0 12  -4 0 0  8 0 0  8 0 1  -4 0 1
+black polygon s_high 0 0 12  -4 0 2  8 0 2  8 0 3  -4 0 3
+black polygon s_w 0 0 12  -4 0 1  1 0 1  1 0 2  -4 0 2
+black polygon s_e 0 0 12  3 0 1  8 0 1  8 0 2  3 0 2
+black polygon floor 0 0 12  -4 0 0  -4 6 0  8 6 0  8 0 0
+black polygon ceil 0 0 12  -4 0 3  8 0 3  8 6 3  -4 6 3
+black polygon north 0 0 12  -4 6 0  8 6 0  8 6 3  -4 6 3
+black polygon west 0 0 12  -4 0 0  -4 6 0  -4 6 3  -4 0 3
+black polygon east 0 0 12  8 0 0  8 6 0  8 6 3  8 0 3
+";
+/// A small lamp 2 m in front of the window, lighting it (radiance L, radius A).
+const LAMP_C: [f64; 3] = [2.0, 2.0, 1.5];
+const LAMP_L: f64 = 1000.0;
+const LAMP_A: f64 = 0.05;
+const TAU: f64 = 0.6;
+const RHO: f64 = 0.5;
+
+fn lamp() -> String {
+    format!(
+        "void light lampm 0 0 3 {LAMP_L} {LAMP_L} {LAMP_L}\nlampm sphere lamp 0 0 4 {} {} {} {LAMP_A}\n",
+        LAMP_C[0], LAMP_C[1], LAMP_C[2]
+    )
+}
+
+/// Sensors facing the window; the lamp is behind each of them, so they see only the window.
+fn sensors() -> Vec<([f64; 3], [f64; 3])> {
+    [[2.0, 1.0, 1.5], [1.6, 0.6, 1.2], [2.5, 1.2, 1.8], [1.2, 0.8, 1.5]].iter().map(|p| (*p, [0.0, -1.0, 0.0])).collect()
+}
+
+fn lambertian(v: f64) -> Matrix {
+    let k = basis::standard(KLEMS_FULL);
+    let mut m = Matrix::zeros(k.clone(), k);
+    m.data.iter_mut().for_each(|x| *x = v / PI);
+    m
+}
+
+/// Irradiance on the window plane (facing the room) at `x` from the lamp: L Ω cosθ.
+fn lamp_on_window(x: [f64; 3]) -> f64 {
+    let d = [LAMP_C[0] - x[0], LAMP_C[1] - x[1], LAMP_C[2] - x[2]];
+    let r = cm::norm(d);
+    let omega = 2.0 * PI * (1.0 - (1.0 - (LAMP_A / r).powi(2)).sqrt());
+    LAMP_L * omega * d[1] / r
+}
+
+/// The exact one-bounce answer at a sensor: ∫ (ρ/π) E_lamp(x) cosθ_w cosθ_s / r² dA over the
+/// window (midpoint grid of 400 × 200 cells, converged to 1e-5 here).
+fn reflected_exact(p: [f64; 3], n: [f64; 3]) -> f64 {
+    let (nu, nv) = (400, 200);
+    let da = 2.0 / (nu * nv) as f64;
+    let mut e = 0.0;
+    for i in 0..nu {
+        for j in 0..nv {
+            let x = [1.0 + 2.0 * (i as f64 + 0.5) / nu as f64, 0.0, 1.0 + (j as f64 + 0.5) / nv as f64];
+            let d = [p[0] - x[0], p[1] - x[1], p[2] - x[2]];
+            let r2 = cm::dot(d, d);
+            let (cw, cs) = (d[1] / r2.sqrt(), -cm::dot(d, n) / r2.sqrt());
+            if cw > 0.0 && cs > 0.0 {
+                e += RHO / PI * lamp_on_window(x) * cw * cs / r2 * da;
+            }
+        }
+    }
+    e
+}
+
+/// The window's own (transmitted) light at a sensor: a Lambertian emitter of τ/2 (a vertical
+/// window under a uniform sky of radiance 1).
+fn transmitted_exact(p: [f64; 3], n: [f64; 3]) -> f64 {
+    let poly = [[1.0, 0.0, 1.0], [1.0, 0.0, 2.0], [3.0, 0.0, 2.0], [3.0, 0.0, 1.0]];
+    TAU / 2.0 * cfsrad::reference::projected_solid_angle(&poly, p, n)
+}
+
+/// Runs our mkillum on the window with `file` and `opts` (the #@mkillum line's extra
+/// variables); returns the output text.
+fn mkillum(dir: &Path, file: &str, vars: &str) -> String {
+    let win = format!("#@mkillum i=void c=d d={file} s=64 {vars}\nvoid {WINDOW}");
+    let out = cm::mkillum_in(dir, &[SKY, ROOM, &lamp()], &win, &["-u-", "-ab", "0"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// Drops the reflecting layers (each a `BRTDfunc` and its surface `NAME.refl`) from an output.
+fn without_layer(text: &str) -> String {
+    let mut t = text.to_string();
+    while let Some(a) = t.find("\nvoid BRTDfunc ") {
+        let b = a + t[a..].find(".refl\n0\n0\n").expect("the layer's surface");
+        let end = t[b..].find("\n\n").map_or(t.len(), |k| b + k + 1);
+        t = format!("{}{}", &t[..a], &t[end..]);
+    }
+    t
+}
+
+const RENDER: [&str; 12] = ["-ab", "1", "-ad", "8192", "-as", "0", "-aa", "0", "-lw", "1e-6", "-ds", "0.02"];
+
+#[test]
+fn the_bsdf_material_reflects_room_light_with_reflection_back() {
+    let d = tempfile::tempdir().unwrap();
+    let r = lambertian(RHO);
+    cb::wrap_bsdf(d.path(), "rb", "kf", &[(Direction::ReflectionBack, &r)]);
+    cb::wrap_bsdf(d.path(), "rf", "kf", &[(Direction::ReflectionFront, &r)]);
+    let pts = sensors();
+    let mut got = Vec::new();
+    for (name, mat) in [
+        ("rb", "void BSDF wm 6 0 rb.xml 0 0 1 . 0 0".to_string()),
+        ("rf", "void BSDF wm 6 0 rf.xml 0 0 1 . 0 0".to_string()),
+        ("plastic", format!("void plastic wm 0 0 5 {RHO} {RHO} {RHO} 0 0")),
+    ] {
+        std::fs::write(d.path().join("w.rad"), format!("{mat}\nwm {WINDOW}")).unwrap();
+        std::fs::write(d.path().join("room.rad"), ROOM).unwrap();
+        std::fs::write(d.path().join("lamp.rad"), lamp()).unwrap();
+        let oct = cm::oconv(d.path(), &["room.rad", "lamp.rad", "w.rad"], "w.oct");
+        let e = cm::irradiance(d.path(), &oct, &pts, &RENDER);
+        eprintln!("room-side reflection, window of {name}: {e:.5?}");
+        got.push(e);
+    }
+    for k in 0..pts.len() {
+        let exact = reflected_exact(pts[k].0, pts[k].1);
+        eprintln!("sensor {k}: exact {exact:.5}, BSDF Reflection Back {:.5}, plastic {:.5}", got[0][k], got[2][k]);
+        assert!((got[0][k] / exact - 1.0).abs() < 0.03, "Reflection Back {} vs exact {exact}", got[0][k]);
+        assert!((got[2][k] / exact - 1.0).abs() < 0.03, "plastic {} vs exact {exact}", got[2][k]);
+        assert!(got[1][k] < 1e-6 * exact, "Reflection Front reflects on the room side: {}", got[1][k]);
+    }
+}
+
+#[test]
+fn an_illum_alternate_is_black_to_ambient_rays() {
+    // Why the reflection cannot be the emitter's alternate material: the same illum with a
+    // void and with a plastic (ρ = 0.5) alternate gives the same light at -ab 1.
+    let d = tempfile::tempdir().unwrap();
+    let pts = sensors();
+    let mut got = Vec::new();
+    for alt in ["0", "1 wallmat"] {
+        let s = format!("void plastic wallmat 0 0 5 {RHO} {RHO} {RHO} 0 0\nvoid illum wm {alt} 0 3 0.3 0.3 0.3\nwm {WINDOW}");
+        std::fs::write(d.path().join("w.rad"), s).unwrap();
+        std::fs::write(d.path().join("room.rad"), ROOM).unwrap();
+        std::fs::write(d.path().join("lamp.rad"), lamp()).unwrap();
+        let oct = cm::oconv(d.path(), &["room.rad", "lamp.rad", "w.rad"], "w.oct");
+        got.push(cm::irradiance(d.path(), &oct, &pts, &RENDER));
+    }
+    eprintln!("illum, void alternate {:.5?}; plastic alternate {:.5?}", got[0], got[1]);
+    for k in 0..pts.len() {
+        let r = reflected_exact(pts[k].0, pts[k].1);
+        assert!((got[1][k] - got[0][k]).abs() < 1e-3 * r, "the alternate reflected: {} vs {}", got[1][k], got[0][k]);
+    }
+}
+
+/// The window file: Lambertian transmission τ and, if `refl`, a room-side block `refl`.
+fn window_file(dir: &Path, name: &str, refl: Option<(Direction, f64)>) {
+    window_file_with(dir, name, &lambertian(TAU), refl)
+}
+
+fn window_file_with(dir: &Path, name: &str, t: &Matrix, refl: Option<(Direction, f64)>) {
+    let r = refl.map(|(dir, v)| (dir, lambertian(v)));
+    let mut comps = vec![(Direction::TransmissionFront, t)];
+    if let Some((dir, m)) = &r {
+        comps.push((*dir, m));
+    }
+    cb::wrap_bsdf(dir, name, "kf", &comps);
+}
+
+#[test]
+fn the_output_reflects_as_the_exact_one_bounce_answer_and_the_bsdf_material() {
+    let d = tempfile::tempdir().unwrap();
+    window_file(d.path(), "win", Some((Direction::ReflectionBack, RHO)));
+    let text = mkillum(d.path(), "win.xml", "l+");
+    assert!(text.contains("void BRTDfunc illum_mat.refl\n10 0 0 0 1 1 1 0 0 0 .\n0\n9 0.500000 0.500000 0.500000 0 0 0 0 0 0\n"), "{text}");
+    std::fs::write(d.path().join("out.rad"), &text).unwrap();
+    std::fs::write(d.path().join("bare.rad"), without_layer(&text)).unwrap();
+    let lit = cm::oconv(d.path(), &["part1.rad", "part2.rad", "out.rad"], "lit.oct");
+    let bare = cm::oconv(d.path(), &["part1.rad", "part2.rad", "bare.rad"], "bare.oct");
+    let pts = sensors();
+    let with = cm::irradiance(d.path(), &lit, &pts, &RENDER);
+    let today = cm::irradiance(d.path(), &bare, &pts, &RENDER);
+    // (a) the BSDF material with the transmission removed, same room and lamp.
+    cb::wrap_bsdf(d.path(), "rb", "kf", &[(Direction::ReflectionBack, &lambertian(RHO))]);
+    std::fs::write(d.path().join("m.rad"), format!("void BSDF wm 6 0 rb.xml 0 0 1 . 0 0\nwm {WINDOW}")).unwrap();
+    let mat = cm::oconv(d.path(), &["part1.rad", "part2.rad", "m.rad"], "mat.oct");
+    let material = cm::irradiance(d.path(), &mat, &pts, &RENDER);
+    for k in 0..pts.len() {
+        let (p, n) = pts[k];
+        let (t, r) = (transmitted_exact(p, n), reflected_exact(p, n));
+        let ours = with[k] - today[k];
+        eprintln!(
+            "sensor {k}: transmitted exact {t:.5} rendered {:.5}; reflected exact {r:.5}, ours {ours:.5} ({:+.2} %), BSDF material {:.5} ({:+.2} %)",
+            today[k],
+            100.0 * (ours / r - 1.0),
+            material[k],
+            100.0 * (material[k] / r - 1.0)
+        );
+        assert!((today[k] / t - 1.0).abs() < 0.01, "transmitted {} vs {t}", today[k]);
+        assert!((ours / r - 1.0).abs() < 0.02, "reflected {ours} vs exact {r}");
+        assert!((ours / material[k] - 1.0).abs() < 0.03, "ours {ours} vs BSDF material {}", material[k]);
+        assert!((with[k] / (t + r) - 1.0).abs() < 0.01, "total {} vs exact {}", with[k], t + r);
+    }
+}
+
+/// Radiance seen along a ray (rtrace without -I), brightness.
+fn radiance(dir: &Path, oct: &Path, org: [f64; 3], dirn: [f64; 3]) -> f64 {
+    let mut c = cm::engine().command("rtrace");
+    c.args(["-h", "-ov", "-u-", "-ab", "0"]).arg(oct).current_dir(dir).env("RAYPATH", cm::raypath());
+    c.stdin(std::process::Stdio::piped()).stdout(std::process::Stdio::piped());
+    let mut child = c.spawn().unwrap();
+    use std::io::Write;
+    let line = format!("{} {} {} {} {} {}\n", org[0], org[1], org[2], dirn[0], dirn[1], dirn[2]);
+    child.stdin.take().unwrap().write_all(line.as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let v: Vec<f64> = String::from_utf8_lossy(&out.stdout).split_whitespace().map(|w| w.parse().unwrap()).collect();
+    0.265 * v[0] + 0.670 * v[1] + 0.065 * v[2]
+}
+
+#[test]
+fn eye_rays_see_emission_plus_reflection_and_the_sun_stays_blocked() {
+    let d = tempfile::tempdir().unwrap();
+    window_file(d.path(), "win", Some((Direction::ReflectionBack, RHO)));
+    for l in ["l+", "l-"] {
+        let text = mkillum(d.path(), "win.xml", l);
+        std::fs::write(d.path().join("out.rad"), &text).unwrap();
+        let lit = cm::oconv(d.path(), &["part0.rad", "part1.rad", "part2.rad", "out.rad"], "lit.oct");
+        // Eye ray to the window's centre: the light's τ/2 (l+; an illum shows what is behind
+        // it, the sky of radiance 1) plus ρ E / π, E the lamp's irradiance there.
+        let c = [2.0, 0.0, 1.5];
+        let seen = radiance(d.path(), &lit, [2.0, 1.0, 1.5], [0.0, -1.0, 0.0]);
+        let behind = if l == "l+" { TAU / 2.0 } else { 1.0 };
+        let exact = behind + RHO / PI * lamp_on_window(c);
+        eprintln!("{l}: eye ray at the window centre {seen:.5}, exact {exact:.5}");
+        assert!((seen / exact - 1.0).abs() < 0.005, "{seen} vs {exact}");
+    }
+    // The sun's shadow rays pass the layer and stop at the light (l+), as without it.
+    let sun = "void light sunm 0 0 3 1e5 1e5 1e5\nsunm source sun 0 0 4 0 -1 1 0.533\n";
+    let win = format!("#@mkillum i=void c=d d=win.xml s=64 l+\nvoid {WINDOW}");
+    let out = cm::mkillum_in(d.path(), &[sun, ROOM], &win, &["-u-", "-ab", "0"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    std::fs::write(d.path().join("sun_out.rad"), &text).unwrap();
+    std::fs::write(d.path().join("sun_bare.rad"), without_layer(&text)).unwrap();
+    std::fs::write(d.path().join("sun.rad"), sun).unwrap();
+    std::fs::write(d.path().join("room.rad"), ROOM).unwrap();
+    let a = cm::oconv(d.path(), &["sun.rad", "room.rad", "sun_out.rad"], "a.oct");
+    let b = cm::oconv(d.path(), &["sun.rad", "room.rad", "sun_bare.rad"], "b.oct");
+    let floor: Vec<([f64; 3], [f64; 3])> = (0..5).map(|k| ([1.2 + 0.4 * k as f64, 1.5, 0.001], [0.0, 0.0, 1.0])).collect();
+    let (ea, eb) = (cm::irradiance(d.path(), &a, &floor, &["-ab", "0"]), cm::irradiance(d.path(), &b, &floor, &["-ab", "0"]));
+    let beam = 1e5 * 2.0 * PI * (1.0 - (0.533f64 / 2.0).to_radians().cos()) * 0.5f64.sqrt();
+    eprintln!("sun patch on the floor: with the layer {ea:.3?}, without {eb:.3?} (the beam alone would be {beam:.0})");
+    for k in 0..floor.len() {
+        assert!((ea[k] - eb[k]).abs() <= 1e-6 * eb[k].abs().max(1.0), "{} vs {}", ea[k], eb[k]);
+        assert!(ea[k] < 0.5 * beam, "the sun came through: {}", ea[k]);
+    }
+}
+
+#[test]
+fn files_without_a_room_side_block_give_the_same_output_as_before() {
+    let d = tempfile::tempdir().unwrap();
+    // A directional transmission, so that the output has data files to compare.
+    let k = basis::standard(KLEMS_FULL);
+    let t = cb::test_matrix(k.clone(), k, 0.5, 0.1, 0.1, 7);
+    window_file_with(d.path(), "plain", &t, None);
+    window_file_with(d.path(), "front", &t, Some((Direction::ReflectionFront, RHO)));
+    window_file_with(d.path(), "back", &t, Some((Direction::ReflectionBack, RHO)));
+    for l in ["l+", "l-"] {
+        let read = |dir: &Path| -> Vec<(String, Vec<u8>)> {
+            let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+                .unwrap()
+                .map(|e| e.unwrap().path())
+                .filter(|p| p.extension().is_some_and(|x| x == "dat" || x == "cal"))
+                .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
+                .collect();
+            v.sort();
+            v
+        };
+        let mut runs = Vec::new();
+        for f in ["plain", "front", "back"] {
+            let sub = d.path().join(format!("{f}{l}"));
+            std::fs::create_dir(&sub).unwrap();
+            std::fs::copy(d.path().join(format!("{f}.xml")), sub.join("w.xml")).unwrap();
+            let text = mkillum(&sub, "w.xml", l);
+            runs.push((text, read(&sub)));
+        }
+        assert_eq!(runs[0].0, runs[1].0, "a Reflection Front block changed the output ({l})");
+        assert_eq!(runs[0].1, runs[1].1);
+        assert!(!runs[0].0.contains("BRTDfunc") && !runs[0].1.is_empty(), "{:?}", runs[0].1.len());
+        // The room-side block adds the layer after the emitter and changes nothing else.
+        assert_eq!(without_layer(&runs[2].0), runs[0].0, "{l}");
+        assert_eq!(runs[2].1, runs[0].1);
+        assert!(runs[2].0.contains("illum_mat.refl polygon win.refl"), "{}", runs[2].0);
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The office study (issue 25's goal; a measurement, not a test):
+//   cargo test --release --test mkillum_reflection -- --ignored --nocapture office
+// An office 4 × 6 × 2.8 m, façade y = 0 facing south, two CFS windows: glossy aluminium
+// blinds above (Klems from genblinds geometry through rcontrib, Transmission Back and
+// Reflection Back) and a roller shade below (wrapBSDF: diffuse + straight transmission,
+// Lambertian Reflection Back 0.45); CIE overcast sky (gensky -c) with ground; 24 work-plane
+// sensors in 6 rows from the façade. The BSDF material against our mkillum, with and without
+// the room-side blocks; render time of our output with the layer against without it.
+
+/// rcontrib bin of a direction in Klems Full, |Dz| folding both hemispheres (conventions.md §3).
+const KLEMS_BIN: &str = "mod(a, b) : a - floor(a/b)*b; t = acos(if(Dz, Dz, -Dz))*180/PI; p = atan2(Dy, Dx)*180/PI; ph = if(-p, p + 360, p); az(n, s) = s + mod(floor(ph*n/360 + .5), n); kb = if(t-75, az(12,133), if(t-65, az(16,117), if(t-55, az(24,93), if(t-45, az(24,69), if(t-35, az(24,45), if(t-25, az(20,25), if(t-15, az(16,9), if(t-5, az(8,1), 0))))))));";
+
+/// Light arriving from the room side (+z) of the slat device: what leaves downwards
+/// (`Transmission Back`, modifier `bg`) or back upwards (`Reflection Back`, `fg`), per
+/// incident patch (its propagation direction folded to +z) and exit patch.
+fn slat_blocks(dir: &Path, n: usize) -> (Matrix, Matrix) {
+    use rand::Rng;
+    let k = basis::standard(KLEMS_FULL);
+    let mut rng = cb::seeded(25);
+    let mut rays = String::new();
+    for i in 0..k.len() {
+        for _ in 0..n {
+            let c = k.sample(i, rng.r#gen(), rng.r#gen());
+            let (x, y) = (rng.r#gen::<f64>() - 0.5, rng.r#gen::<f64>() - 0.5);
+            rays.push_str(&format!("{} {} {} {} {} {}\n", x - c[0], y - c[1], c[2], c[0], c[1], -c[2]));
+        }
+    }
+    std::fs::write(dir.join("rays.txt"), rays).unwrap();
+    let block = |m: &str| {
+        let mut c = cb::engine().command("rcontrib");
+        c.args(["-h", "-fa", "-c", &n.to_string(), "-e", KLEMS_BIN, "-bn", "145", "-b", "kb", "-m", m, "-ab", "0", "-lr", "-12", "-lw", "1e-5", "-ss", "1", "-u-"]);
+        c.arg(dir.join("device.oct")).current_dir(dir).env("RAYPATH", cm::raypath());
+        c.stdin(std::fs::File::open(dir.join("rays.txt")).unwrap());
+        let v: Vec<f64> = cb::run(c).split_whitespace().map(|x| x.parse().unwrap()).collect();
+        assert_eq!(v.len(), 145 * 145 * 3);
+        let w = k.proj_solid_angles();
+        let mut mat = Matrix::zeros(k.clone(), k.clone());
+        for i in 0..145 {
+            for o in 0..145 {
+                let p = &v[(i * 145 + o) * 3..];
+                mat.set(o, i, (0.265 * p[0] + 0.670 * p[1] + 0.065 * p[2]) / w[o]);
+            }
+        }
+        mat
+    };
+    (block("bg"), block("fg"))
+}
+
+/// Glossy aluminium blinds: 80 slats of 5 cm at 45° (genblinds), ρ 0.8, roughness 0.1.
+fn blinds_file(dir: &Path, name: &str, reflection: bool) {
+    let mut g = cb::engine().command("genblinds");
+    g.args(["slatm", "slats", "0.05", "4", "4", "80", "45"]);
+    std::fs::write(dir.join("slats0.rad"), cb::run(g)).unwrap();
+    let mut x = cb::engine().command("xform");
+    x.args(["-rz", "90", "-rx", "90", "-t", "2", "2", "-0.0354"]).arg(dir.join("slats0.rad"));
+    let dev = format!(
+        "void metal slatm 0 0 5 .8 .8 .8 .9 .1\n{}\nvoid glow fg 0 0 4 1 1 1 0\nfg source fs 0 0 4 0 0 1 90\nvoid glow bg 0 0 4 1 1 1 0\nbg source bs 0 0 4 0 0 -1 90\n",
+        cb::run(x)
+    );
+    std::fs::write(dir.join("device.rad"), dev).unwrap();
+    cm::oconv(dir, &["device.rad"], "device.oct");
+    let (t, r) = slat_blocks(dir, 256);
+    let mut comps = vec![(Direction::TransmissionBack, &t)];
+    if reflection {
+        comps.push((Direction::ReflectionBack, &r));
+    }
+    cb::wrap_bsdf(dir, name, "kf", &comps);
+}
+
+/// A roller shade: 6 % diffuse and 4 % straight through, Lambertian room-side reflection 0.45.
+fn shade_file(dir: &Path, name: &str, reflection: bool) {
+    let k = basis::standard(KLEMS_FULL);
+    let w = k.proj_solid_angles();
+    let mut t = Matrix::zeros(k.clone(), k.clone());
+    for i in 0..145 {
+        for o in 0..145 {
+            t.set(o, i, 0.06 / PI + if o == i { 0.04 / w[o] } else { 0.0 });
+        }
+    }
+    let r = lambertian(0.45);
+    let mut comps = vec![(Direction::TransmissionFront, &t)];
+    if reflection {
+        comps.push((Direction::ReflectionBack, &r));
+    }
+    cb::wrap_bsdf(dir, name, "kf", &comps);
+}
+
+const OFFICE: &str = "!gensky 3 21 12 -a 46.5 -o -6.6 -m -15 -c -B 55.9
+skyfunc glow skyglow 0 0 4 1 1 1 0
+skyglow source sky 0 0 4 0 0 1 180
+skyfunc glow groundglow 0 0 4 1 1 1 0
+groundglow source ground 0 0 4 0 0 -1 180
+void plastic wall 0 0 5 .5 .5 .5 0 0
+void plastic floorm 0 0 5 .2 .2 .2 0 0
+void plastic ceilm 0 0 5 .7 .7 .7 0 0
+floorm polygon floor 0 0 12  0 0 0  0 6 0  4 6 0  4 0 0
+ceilm polygon ceiling 0 0 12  0 0 2.8  4 0 2.8  4 6 2.8  0 6 2.8
+wall polygon back 0 0 12  0 6 0  0 6 2.8  4 6 2.8  4 6 0
+wall polygon west 0 0 12  0 0 0  0 0 2.8  0 6 2.8  0 6 0
+wall polygon east 0 0 12  4 0 0  4 6 0  4 6 2.8  4 0 2.8
+wall polygon f_low 0 0 12  0 0 0  4 0 0  4 0 0.9  0 0 0.9
+wall polygon f_mid 0 0 12  0 0 1.9  4 0 1.9  4 0 2.0  0 0 2.0
+wall polygon f_top 0 0 12  0 0 2.6  4 0 2.6  4 0 2.8  0 0 2.8
+wall polygon f_w 0 0 12  0 0 0.9  0.2 0 0.9  0.2 0 2.6  0 0 2.6
+wall polygon f_e 0 0 12  3.8 0 0.9  4 0 0.9  4 0 2.6  3.8 0 2.6
+";
+const UPPER: &str = "polygon upper 0 0 12  0.2 0 2.0  0.2 0 2.6  3.8 0 2.6  3.8 0 2.0\n";
+const LOWER: &str = "polygon lower 0 0 12  0.2 0 0.9  0.2 0 1.9  3.8 0 1.9  3.8 0 0.9\n";
+
+/// Runs rtrace -I on the work plane; returns the values and the CPU seconds it took.
+fn office_render(dir: &Path, oct: &Path, pts: &[([f64; 3], [f64; 3])], opts: &[&str]) -> (Vec<f64>, f64) {
+    let cpu = || {
+        let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+        unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) };
+        u.ru_utime.tv_sec as f64 + u.ru_utime.tv_usec as f64 * 1e-6 + u.ru_stime.tv_sec as f64 + u.ru_stime.tv_usec as f64 * 1e-6
+    };
+    let t0 = cpu();
+    let e = cm::irradiance(dir, oct, pts, opts);
+    (e, cpu() - t0)
+}
+
+#[test]
+#[ignore]
+fn office_study() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    let ad = std::env::var("AD").unwrap_or_else(|_| "4096".into());
+    for refl in [true, false] {
+        let s = if refl { "r" } else { "n" };
+        blinds_file(dir, &format!("blinds_{s}"), refl);
+        shade_file(dir, &format!("shade_{s}"), refl);
+    }
+    std::fs::write(dir.join("office.rad"), OFFICE).unwrap();
+    cm::oconv(dir, &["office.rad"], "office.oct");
+    let pts: Vec<([f64; 3], [f64; 3])> =
+        (0..6).flat_map(|r| (0..4).map(move |c| ([0.5 + c as f64, 0.5 + r as f64, 0.8], [0.0, 0.0, 1.0]))).collect();
+    let mut rows = Vec::new();
+    for s in ["r", "n"] {
+        let mat = format!("void BSDF bl 6 0 blinds_{s}.xml 0 0 1 . 0 0\nbl {UPPER}void BSDF sh 6 0 shade_{s}.xml 0 0 1 . 0 0\nsh {LOWER}");
+        std::fs::write(dir.join(format!("mat_{s}.rad")), mat).unwrap();
+        let moct = cm::oconv(dir, &["office.rad", &format!("mat_{s}.rad")], &format!("mat_{s}.oct"));
+        let (e, t) = office_render(dir, &moct, &pts, &["-ab", "7", "-ad", &ad, "-as", "0", "-aa", "0", "-lw", "1e-5"]);
+        eprintln!("BSDF material ({s}): {t:.1} s CPU");
+        rows.push((format!("BSDF material, blocks {s}"), e, t));
+    }
+    let input = format!("#@mkillum i=void c=d d=blinds_r.xml s=1000 l+ m=bl_mat\nvoid {UPPER}#@mkillum d=shade_r.xml m=sh_mat\nvoid {LOWER}");
+    std::fs::write(dir.join("win.rad"), input).unwrap();
+    let out = cm::run_ours(dir, &["-u-", "-ab", "2", "-ad", "1024", "-aa", "0"], "office.oct", "win.rad");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    eprintln!("{}", text.lines().filter(|l| l.contains("BRTDfunc") || l.starts_with("9 ")).collect::<Vec<_>>().join("\n"));
+    let bare = without_layer(&text);
+    for (s, body) in [("r", text.as_str()), ("n", bare.as_str())] {
+        std::fs::write(dir.join(format!("ours_{s}.rad")), body).unwrap();
+        let loct = cm::oconv(dir, &["office.rad", &format!("ours_{s}.rad")], &format!("ours_{s}.oct"));
+        let (e, t) = office_render(dir, &loct, &pts, &["-ab", "6", "-ad", &ad, "-as", "0", "-aa", "0", "-lw", "1e-5"]);
+        eprintln!("ours ({s}): {t:.1} s CPU");
+        rows.push((format!("mkillum, layer {s}"), e, t));
+    }
+    let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
+    let row = |e: &[f64], r: usize| mean(&e[4 * r..4 * r + 4]);
+    eprintln!("office, -ad {ad}: mean work-plane irradiance (W/m2) and by row from the façade (0.5 .. 5.5 m)");
+    for (name, e, t) in &rows {
+        let by: Vec<String> = (0..6).map(|r| format!("{:.3}", row(e, r))).collect();
+        eprintln!("{name:<26} mean {:.4}  rows {}  CPU {t:.1} s", mean(e), by.join(" "));
+    }
+    let ratio = |a: usize, b: usize| {
+        let by: Vec<String> = (0..6).map(|r| format!("{:+.2}", 100.0 * (row(&rows[a].1, r) / row(&rows[b].1, r) - 1.0))).collect();
+        format!("mean {:+.2} %, rows {} %", 100.0 * (mean(&rows[a].1) / mean(&rows[b].1) - 1.0), by.join(" "))
+    };
+    eprintln!("ours with the layer / BSDF material with the blocks: {}", ratio(2, 0));
+    eprintln!("ours without the layer (today) / BSDF material with the blocks: {}", ratio(3, 0));
+    eprintln!("ours without / BSDF material without the blocks: {}", ratio(3, 1));
+    eprintln!("render cost, ours with the layer / without: {:.3}", rows[2].2 / rows[3].2);
+}
