@@ -130,8 +130,11 @@ fn the_bsdf_material_reflects_room_light_with_reflection_back() {
         ("rb", "void BSDF wm 6 0 rb.xml 0 0 1 . 0 0".to_string()),
         ("rf", "void BSDF wm 6 0 rf.xml 0 0 1 . 0 0".to_string()),
         ("plastic", format!("void plastic wm 0 0 5 {RHO} {RHO} {RHO} 0 0")),
+        ("rf, the window turned round", "void BSDF wm 6 0 rf.xml 0 0 1 . 0 0".to_string()),
     ] {
-        std::fs::write(d.path().join("w.rad"), format!("{mat}\nwm {WINDOW}")).unwrap();
+        // Turned round: the same polygon with its vertices reversed (normal out of the room).
+        let win = if name.contains("round") { "polygon win 0 0 12  3 0 1  3 0 2  1 0 2  1 0 1\n" } else { WINDOW };
+        std::fs::write(d.path().join("w.rad"), format!("{mat}\nwm {win}")).unwrap();
         std::fs::write(d.path().join("room.rad"), ROOM).unwrap();
         std::fs::write(d.path().join("lamp.rad"), lamp()).unwrap();
         let oct = cm::oconv(d.path(), &["room.rad", "lamp.rad", "w.rad"], "w.oct");
@@ -141,10 +144,11 @@ fn the_bsdf_material_reflects_room_light_with_reflection_back() {
     }
     for k in 0..pts.len() {
         let exact = reflected_exact(pts[k].0, pts[k].1);
-        eprintln!("sensor {k}: exact {exact:.5}, BSDF Reflection Back {:.5}, plastic {:.5}", got[0][k], got[2][k]);
+        eprintln!("sensor {k}: exact {exact:.5}, BSDF Reflection Back {:.5}, plastic {:.5}, turned round with Reflection Front {:.5}", got[0][k], got[2][k], got[3][k]);
         assert!((got[0][k] / exact - 1.0).abs() < 0.03, "Reflection Back {} vs exact {exact}", got[0][k]);
         assert!((got[2][k] / exact - 1.0).abs() < 0.03, "plastic {} vs exact {exact}", got[2][k]);
         assert!(got[1][k] < 1e-6 * exact, "Reflection Front reflects on the room side: {}", got[1][k]);
+        assert!((got[3][k] / exact - 1.0).abs() < 0.03, "turned round, Reflection Front {} vs exact {exact}", got[3][k]);
     }
 }
 
@@ -399,8 +403,7 @@ fn shade_file(dir: &Path, name: &str, reflection: bool) {
     cb::wrap_bsdf(dir, name, "kf", &comps);
 }
 
-const OFFICE: &str = "!gensky 3 21 12 -a 46.5 -o -6.6 -m -15 -c -B 55.9
-skyfunc glow skyglow 0 0 4 1 1 1 0
+const OFFICE: &str = "skyfunc glow skyglow 0 0 4 1 1 1 0
 skyglow source sky 0 0 4 0 0 1 180
 skyfunc glow groundglow 0 0 4 1 1 1 0
 groundglow source ground 0 0 4 0 0 -1 180
@@ -444,7 +447,9 @@ fn office_study() {
         blinds_file(dir, &format!("blinds_{s}"), refl);
         shade_file(dir, &format!("shade_{s}"), refl);
     }
-    std::fs::write(dir.join("office.rad"), OFFICE).unwrap();
+    let mut g = cb::engine().command("gensky");
+    g.args(["3", "21", "12", "-a", "46.5", "-o", "-6.6", "-m", "-15", "-c", "-B", "55.9"]);
+    std::fs::write(dir.join("office.rad"), format!("{}\n{OFFICE}", cb::run(g))).unwrap();
     cm::oconv(dir, &["office.rad"], "office.oct");
     let pts: Vec<([f64; 3], [f64; 3])> =
         (0..6).flat_map(|r| (0..4).map(move |c| ([0.5 + c as f64, 0.5 + r as f64, 0.8], [0.0, 0.0, 1.0]))).collect();
