@@ -442,6 +442,9 @@ fn office_study() {
     let d = tempfile::tempdir().unwrap();
     let dir = d.path();
     let ad = std::env::var("AD").unwrap_or_else(|_| "4096".into());
+    // The BSDF material is cheap here and converges from below (findings §6): its own -ad.
+    let ad_m = std::env::var("AD_BSDF").unwrap_or_else(|_| ad.clone());
+    let lw = std::env::var("LW").unwrap_or_else(|_| "1e-5".into());
     for refl in [true, false] {
         let s = if refl { "r" } else { "n" };
         blinds_file(dir, &format!("blinds_{s}"), refl);
@@ -458,7 +461,7 @@ fn office_study() {
         let mat = format!("void BSDF bl 6 0 blinds_{s}.xml 0 0 1 . 0 0\nbl {UPPER}void BSDF sh 6 0 shade_{s}.xml 0 0 1 . 0 0\nsh {LOWER}");
         std::fs::write(dir.join(format!("mat_{s}.rad")), mat).unwrap();
         let moct = cm::oconv(dir, &["office.rad", &format!("mat_{s}.rad")], &format!("mat_{s}.oct"));
-        let (e, t) = office_render(dir, &moct, &pts, &["-ab", "7", "-ad", &ad, "-as", "0", "-aa", "0", "-lw", "1e-5"]);
+        let (e, t) = office_render(dir, &moct, &pts, &["-ab", "7", "-ad", &ad_m, "-as", "0", "-aa", "0", "-lw", &lw]);
         eprintln!("BSDF material ({s}): {t:.1} s CPU");
         rows.push((format!("BSDF material, blocks {s}"), e, t));
     }
@@ -472,13 +475,13 @@ fn office_study() {
     for (s, body) in [("r", text.as_str()), ("n", bare.as_str())] {
         std::fs::write(dir.join(format!("ours_{s}.rad")), body).unwrap();
         let loct = cm::oconv(dir, &["office.rad", &format!("ours_{s}.rad")], &format!("ours_{s}.oct"));
-        let (e, t) = office_render(dir, &loct, &pts, &["-ab", "6", "-ad", &ad, "-as", "0", "-aa", "0", "-lw", "1e-5"]);
+        let (e, t) = office_render(dir, &loct, &pts, &["-ab", "6", "-ad", &ad, "-as", "0", "-aa", "0", "-lw", &lw]);
         eprintln!("ours ({s}): {t:.1} s CPU");
         rows.push((format!("mkillum, layer {s}"), e, t));
     }
     let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
     let row = |e: &[f64], r: usize| mean(&e[4 * r..4 * r + 4]);
-    eprintln!("office, -ad {ad}: mean work-plane irradiance (W/m2) and by row from the façade (0.5 .. 5.5 m)");
+    eprintln!("office, -ad {ad} (BSDF material {ad_m}), -lw {lw}: mean work-plane irradiance (W/m2) and by row from the façade (0.5 .. 5.5 m)");
     for (name, e, t) in &rows {
         let by: Vec<String> = (0..6).map(|r| format!("{:.3}", row(e, r))).collect();
         eprintln!("{name:<26} mean {:.4}  rows {}  CPU {t:.1} s", mean(e), by.join(" "));

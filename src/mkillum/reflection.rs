@@ -34,13 +34,9 @@ pub struct Reflectance {
 /// ρ(i) = Σ_o f(o, i) Ω_proj(o) (negative values count as 0, as upstream).
 pub fn diffuse_reflectance(m: &Matrix) -> f64 {
     let (wi, wo) = (m.cols.proj_solid_angles(), m.rows.proj_solid_angles());
-    let (ni, no) = (m.ninc(), m.nout());
-    let mut s = 0.0;
-    for i in 0..ni {
-        let rho: f64 = (0..no).map(|o| m.data[o * ni + i].max(0.0) * wo[o]).sum();
-        s += rho * wi[i];
-    }
-    s / std::f64::consts::PI
+    let ni = m.ninc();
+    let column = |i: usize| -> f64 { wo.iter().enumerate().map(|(o, w)| m.data[o * ni + i].max(0.0) * w).sum() };
+    wi.iter().enumerate().map(|(i, w)| column(i) * w).sum::<f64>() / std::f64::consts::PI
 }
 
 fn hemispherical_range(m: &Matrix) -> (f64, f64) {
@@ -56,7 +52,7 @@ fn hemispherical_range(m: &Matrix) -> (f64, f64) {
 pub fn room_side(f: &BsdfFile) -> Option<Reflectance> {
     let y = &f.component(Direction::ReflectionBack, Wavelength::Visible)?.matrix;
     let ry = diffuse_reflectance(y);
-    if !(ry > 0.0) {
+    if ry.is_nan() || ry <= 0.0 {
         return None;
     }
     let first = y.data.first().copied().unwrap_or(0.0);
@@ -122,11 +118,10 @@ pub fn layer_text(p: &Prim, s: &Surface, m: &str, rgb: [f64; 3]) -> String {
 mod tests {
     use super::*;
     use crate::basis::{KLEMS_FULL, standard};
-    use std::sync::Arc;
 
     #[test]
     fn lambertian_block_gives_its_albedo() {
-        let k = Arc::new(standard(KLEMS_FULL));
+        let k = standard(KLEMS_FULL);
         let mut m = Matrix::zeros(k.clone(), k);
         m.data.iter_mut().for_each(|v| *v = 0.4 / std::f64::consts::PI);
         assert!((diffuse_reflectance(&m) - 0.4).abs() < 1e-9);
