@@ -495,3 +495,43 @@ fn office_study() {
     eprintln!("ours without / BSDF material without the blocks: {}", ratio(3, 1));
     eprintln!("render cost, ours with the layer / without: {:.3}", rows[2].2 / rows[3].2);
 }
+
+#[test]
+fn the_cell_mean_output_keeps_its_averaging_behind_the_layer() {
+    // r=c decodes the renderer's source partition from the shadow ray; the ray now reaches
+    // the emitter through the layer. Black room: the layer reflects nothing, so the sensor
+    // values must be those without the room-side block.
+    let d = tempfile::tempdir().unwrap();
+    let k = basis::standard(KLEMS_FULL);
+    let t = cb::test_matrix(k.clone(), k, 0.5, 0.1, 0.1, 9);
+    window_file_with(d.path(), "plain", &t, None);
+    window_file_with(d.path(), "back", &t, Some((Direction::ReflectionBack, 0.4)));
+    let pts = vec![
+        ([2.0, 1.0, 1.5], [0.0, -1.0, 0.0]),
+        ([2.0, 2.0, 1.5], [0.0, -1.0, 0.0]),
+        ([1.5, 0.5, 1.2], [0.0, -1.0, 0.0]),
+        ([2.0, 1.5, 0.8], [0.0, 0.0, 1.0]),
+        ([2.0, 0.3, 2.2], [0.0, 0.0, -1.0]),
+    ];
+    let mut got = Vec::new();
+    for f in ["plain", "back"] {
+        for r in ["r=p", "r=c"] {
+            let sub = d.path().join(format!("{f}{r}"));
+            std::fs::create_dir(&sub).unwrap();
+            std::fs::copy(d.path().join(format!("{f}.xml")), sub.join("w.xml")).unwrap();
+            let win = format!("#@mkillum i=void c=d d=w.xml s=128 l+ {r}\nvoid {WINDOW}");
+            let out = cm::mkillum_in(&sub, &[SKY, ROOM], &win, &["-u-", "-ab", "0"]);
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            std::fs::write(sub.join("out.rad"), &out.stdout).unwrap();
+            let oct = cm::oconv(&sub, &["part1.rad", "out.rad"], "o.oct");
+            got.push(cm::irradiance(&sub, &oct, &pts, &["-ab", "0"]));
+        }
+    }
+    eprintln!("black room, r=p / r=c without the block {:.5?} / {:.5?}; with it {:.5?} / {:.5?}", got[0], got[1], got[2], got[3]);
+    for k in 0..pts.len() {
+        assert!((got[2][k] - got[0][k]).abs() <= 1e-6 * got[0][k], "r=p: {} vs {}", got[2][k], got[0][k]);
+        assert!((got[3][k] - got[1][k]).abs() <= 1e-6 * got[1][k], "r=c: {} vs {}", got[3][k], got[1][k]);
+    }
+    // And r=c still differs from r=p where it matters (the sensor facing the window below it).
+    assert!((got[3][2] / got[2][2] - 1.0).abs() > 0.01, "{} vs {}", got[3][2], got[2][2]);
+}
