@@ -445,9 +445,11 @@ fn office_study() {
     // The BSDF material is cheap here and converges from below (findings §6): its own -ad.
     let ad_m = std::env::var("AD_BSDF").unwrap_or_else(|_| ad.clone());
     let lw = std::env::var("LW").unwrap_or_else(|_| "1e-5".into());
+    // BLINDS_REFL=0: only the shade reflects (its block is Lambertian, which the layer renders exactly).
+    let blinds_refl = std::env::var("BLINDS_REFL").map_or(true, |v| v != "0");
     for refl in [true, false] {
         let s = if refl { "r" } else { "n" };
-        blinds_file(dir, &format!("blinds_{s}"), refl);
+        blinds_file(dir, &format!("blinds_{s}"), refl && blinds_refl);
         shade_file(dir, &format!("shade_{s}"), refl);
     }
     let mut g = cb::engine().command("gensky");
@@ -534,4 +536,39 @@ fn the_cell_mean_output_keeps_its_averaging_behind_the_layer() {
     }
     // And r=c still differs from r=p where it matters (the sensor facing the window below it).
     assert!((got[3][2] / got[2][2] - 1.0).abs() > 0.01, "{} vs {}", got[3][2], got[2][2]);
+}
+
+/// Open (docs/mkillum.md, "Where it is wrong"): ours comes out 14–17 % above the BSDF
+/// material (and the exact 0.6834 at sensor 0) here. The layer alone, with nothing or a black
+/// polygon behind it, reflects the wall as a plastic does (0.6774 / 0.6829 at -ad 32768); with
+/// the `light` emitter behind it, the extra appears, whatever the emitter's radiance.
+#[test]
+#[ignore = "open: the layer's reflection of indirect light is too high with a light behind it"]
+fn the_layer_reflects_a_lit_wall_as_the_bsdf_material() {
+    // The window reflecting indirect light: a glowing wall (radiance 10, not a light source, so
+    // only ambient rays find it) 2 m in front of the window, -ab 2.
+    let d = tempfile::tempdir().unwrap();
+    window_file(d.path(), "win", Some((Direction::ReflectionBack, RHO)));
+    let wall = "void glow wallglow 0 0 4 10 10 10 0\nwallglow polygon lit 0 0 12  1 2 1  3 2 1  3 2 2  1 2 2\n";
+    let text = mkillum(d.path(), "win.xml", "l+");
+    std::fs::write(d.path().join("out.rad"), &text).unwrap();
+    std::fs::write(d.path().join("bare.rad"), without_layer(&text)).unwrap();
+    std::fs::write(d.path().join("wall.rad"), wall).unwrap();
+    cb::wrap_bsdf(d.path(), "rb", "kf", &[(Direction::ReflectionBack, &lambertian(RHO))]);
+    std::fs::write(d.path().join("m.rad"), format!("void BSDF wm 6 0 rb.xml 0 0 1 . 0 0\nwm {WINDOW}")).unwrap();
+    let opts = ["-ab", "2", "-ad", "8192", "-as", "0", "-aa", "0", "-lw", "1e-6"];
+    let pts = sensors();
+    let mut e = Vec::new();
+    for (f, name) in [("out.rad", "lit.oct"), ("bare.rad", "bare.oct"), ("m.rad", "mat.oct")] {
+        let oct = cm::oconv(d.path(), &["part1.rad", "wall.rad", f], name);
+        e.push(cm::irradiance(d.path(), &oct, &pts, &opts));
+    }
+    for k in 0..pts.len() {
+        let ours = e[0][k] - e[1][k];
+        eprintln!("lit wall, sensor {k}: reflected, ours {ours:.5} (with {:.5}, without {:.5}), BSDF material {:.5} ({:+.2} %)", e[0][k], e[1][k], e[2][k], 100.0 * (ours / e[2][k] - 1.0));
+    }
+    for k in 0..pts.len() {
+        let ours = e[0][k] - e[1][k];
+        assert!((ours / e[2][k] - 1.0).abs() < 0.03, "ours {ours} vs BSDF material {}", e[2][k]);
+    }
 }
