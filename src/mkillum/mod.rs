@@ -566,7 +566,7 @@ impl<'a> Mkillum<'a> {
         match output::emit(&em, &mut self.namer, Path::new(".")) {
             Some(e) => {
                 self.out().push_str(&e.text);
-                if let Some(r) = refl {
+                if let Some(r) = refl.filter(|_| st.reflect) {
                     let rgb = if st.colour == options::Colour::None { [r.grey; 3] } else { r.rgb };
                     let t = reflection::layer_text(p, &surf, &st.material, rgb);
                     self.out().push_str(&t);

@@ -173,6 +173,9 @@ pub struct Settings {
     pub block: Block,
     /// cfsrad's `r=`: the form of the BSDF output (docs/mkillum-output.md).
     pub output_form: OutputForm,
+    /// cfsrad's `k=r` (default): the room side reflects with the file's `Reflection Back`
+    /// (a layer in front of the output, docs/mkillum.md); `k=n`: no layer (faster, black).
+    pub reflect: bool,
 }
 
 /// `w=a` (default): `Transmission Front` when the file has it, else `Transmission Back`
@@ -215,6 +218,7 @@ impl Default for Settings {
             interpolate: false,
             block: Block::Auto,
             output_form: OutputForm::Plain,
+            reflect: true,
         }
     }
 }
@@ -336,6 +340,13 @@ fn apply_token(tok: &str, st: &mut Settings, out: &mut LineOutcome) -> Result<()
                         "c" => OutputForm::CellMean,
                         "p" => OutputForm::Plain,
                         _ => return Err("expected r=c (cell-mean output) or r=p (plain polygon)".into()),
+                    }
+                }
+                "k" => {
+                    st.reflect = match v {
+                        "r" => true,
+                        "n" => false,
+                        _ => return Err("expected k=r (the room side reflects as the file's Reflection Back says) or k=n (no reflection layer)".into()),
                     }
                 }
                 _ => return Err("unknown variable".into()),
