@@ -6,6 +6,7 @@ pub mod check;
 pub mod convert;
 pub mod demo;
 pub mod engine;
+pub mod model;
 pub mod rebin;
 pub mod synth;
 
@@ -36,6 +37,8 @@ pub enum Command {
     Synth(synth::Args),
     /// A BSDF file (matrix or tensor tree) as a matrix file in one of our bases.
     Rebin(rebin::Args),
+    /// A model (cfsrad.toml or a honeybee-radiance folder): `cfsrad model check M`.
+    Model(model::Args),
 }
 
 /// Runs `cfsrad`; returns the process exit code.
@@ -51,6 +54,7 @@ pub fn main() -> i32 {
         Command::Convert(a) => convert::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Rebin(a) => rebin::run(a),
+        Command::Model(a) => model::run(a),
     };
     report(r)
 }

@@ -66,16 +66,16 @@ pub fn run(m: &mut Model, engine: &Engine, dir: &Path) -> Result<Report, Error> 
     let mut warnings = Vec::new();
     let mut grids = Vec::new();
     for g in &m.grids {
-        let outside = g.sensors.iter().filter(|s| (0..3).any(|k| s[k] < bounds.0[k] || s[k] > bounds.1[k])).count();
+        let outside: Vec<usize> = (0..g.sensors.len()).filter(|&i| (0..3).any(|k| g.sensors[i][k] < bounds.0[k] || g.sensors[i][k] > bounds.1[k])).collect();
         let in_solid = in_solid(engine, &oct, m, &g.sensors)?;
-        if outside > 0 {
+        if !outside.is_empty() {
             let hint = if m.units == super::Units::Feet { " (a grid in metres beside geometry in feet?)" } else { "" };
-            warnings.push(format!("{}: grid '{}': {outside} of {} sensors lie outside the model's bounds {:?}..{:?}{hint}", g.origin, g.name, g.sensors.len(), bounds.0, bounds.1));
+            warnings.push(format!("{}: grid '{}': {} of {} sensors lie outside the model's bounds {}..{}{hint}: {}", g.origin, g.name, outside.len(), g.sensors.len(), p3(bounds.0), p3(bounds.1), where_(&g.sensors, &outside)));
         }
-        if in_solid > 0 {
-            warnings.push(format!("{}: grid '{}': {in_solid} of {} sensors look out of the back of surfaces in most directions (inside a wall or a piece of furniture?)", g.origin, g.name, g.sensors.len()));
+        if !in_solid.is_empty() {
+            warnings.push(format!("{}: grid '{}': {} of {} sensors look out of the back of surfaces in most directions (inside a wall or a piece of furniture?): {}", g.origin, g.name, in_solid.len(), g.sensors.len(), where_(&g.sensors, &in_solid)));
         }
-        grids.push(GridReport { name: g.name.clone(), sensors: g.sensors.len(), outside, in_solid });
+        grids.push(GridReport { name: g.name.clone(), sensors: g.sensors.len(), outside: outside.len(), in_solid: in_solid.len() });
     }
     let (sensors, _) = m.all_sensors();
     for w in &m.windows {
@@ -88,6 +88,19 @@ pub fn run(m: &mut Model, engine: &Engine, dir: &Path) -> Result<Report, Error> 
     let windows = m.windows.iter().map(|w| WindowReport { name: w.name.clone(), polygons: w.polygons.len(), area: w.area(), room_normal: w.room_normal, orientation: w.orientation_note.clone(), bsdf: w.bsdf.as_ref().map(|b| b.display().to_string()) }).collect();
     m.warnings.extend(warnings.iter().cloned());
     Ok(Report { windows, grids, bounds, warnings })
+}
+
+fn p3(p: [f64; 3]) -> String {
+    format!("({}, {}, {})", p[0], p[1], p[2])
+}
+
+/// Where some sensors of a grid are: their extent and the first few (1-based, the line of
+/// a `.pts` file without comments).
+fn where_(sensors: &[[f64; 6]], which: &[usize]) -> String {
+    let pos = |i: usize| [sensors[i][0], sensors[i][1], sensors[i][2]];
+    let (lo, hi) = super::geometry::bounds(which.iter().map(|&i| pos(i))).unwrap_or(([0.0; 3], [0.0; 3]));
+    let first: Vec<String> = which.iter().take(3).map(|&i| format!("sensor {} at {}", i + 1, p3(pos(i)))).collect();
+    format!("they span {}..{}; {}{}", p3(lo), p3(hi), first.join(", "), if which.len() > 3 { ", ..." } else { "" })
 }
 
 /// oconv names the file but not the line: find the primitive that uses the modifier.
@@ -115,7 +128,7 @@ fn bbox(engine: &Engine, m: &Model) -> Result<([f64; 3], [f64; 3]), Error> {
 }
 
 /// Sensors that see the back of a surface along most of the six axis directions.
-fn in_solid(engine: &Engine, oct: &Path, m: &Model, sensors: &[[f64; 6]]) -> Result<usize, Error> {
+fn in_solid(engine: &Engine, oct: &Path, m: &Model, sensors: &[[f64; 6]]) -> Result<Vec<usize>, Error> {
     use crate::radiance::rtrace::{Ray, Rtrace};
     const AXES: [[f64; 3]; 6] = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
     let rays: Vec<Ray> = sensors.iter().flat_map(|s| AXES.iter().map(move |d| Ray::new([s[0], s[1], s[2]], *d))).collect();
@@ -124,7 +137,7 @@ fn in_solid(engine: &Engine, oct: &Path, m: &Model, sensors: &[[f64; 6]]) -> Res
     let mut v = Vec::new();
     p.trace_raw(&rays, &mut v)?;
     p.finish()?;
-    let mut count = 0;
+    let mut found = Vec::new();
     for (k, _) in sensors.iter().enumerate() {
         let back = (0..6)
             .filter(|&a| {
@@ -134,8 +147,8 @@ fn in_solid(engine: &Engine, oct: &Path, m: &Model, sensors: &[[f64; 6]]) -> Res
             })
             .count();
         if back >= 4 {
-            count += 1;
+            found.push(k);
         }
     }
-    Ok(count)
+    Ok(found)
 }

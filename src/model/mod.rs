@@ -223,7 +223,9 @@ impl Model {
         if self.units_given {
             Ok(self.units)
         } else {
-            Err(Error::at(&Origin::new(&self.path, 0), format!("the model does not say its units, needed for {what}: add `units = \"m\"` or `units = \"ft\"` to [model]")))
+            // The place to add them: the [model] table of a cfsrad.toml.
+            let line = std::fs::read_to_string(&self.path).ok().and_then(|t| t.lines().position(|l| l.trim() == "[model]")).map_or(0, |k| k + 1);
+            Err(Error::at(&Origin::new(&self.path, line), format!("the model does not say its units, needed for {what}: add `units = \"m\"` or `units = \"ft\"` to [model]")))
         }
     }
 

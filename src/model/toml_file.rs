@@ -115,11 +115,10 @@ pub fn load(path: &Path) -> Result<Model, Error> {
     let materials = files(&f.model.materials, "material file")?;
     let scene = files(&f.model.scene, "scene file")?;
     let windows = f.window.iter().map(|w| window(&src, w)).collect::<Result<Vec<_>, _>>()?;
-    let grids = f.grid.iter().map(|g| grid_of(&src, g)).collect::<Result<Vec<_>, _>>()?;
     let views = f.view.iter().map(|v| view(&src, v)).collect::<Result<Vec<_>, _>>()?;
     let site = f.site.map(|s| Site { latitude: s.latitude, longitude: s.longitude, timezone: s.timezone, elevation: s.elevation, rotation: s.rotation }).unwrap_or_default();
     let name = f.model.name.unwrap_or_else(|| root.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "model".into()));
-    let m = Model {
+    let mut m = Model {
         path: path.to_path_buf(),
         root,
         name,
@@ -128,14 +127,21 @@ pub fn load(path: &Path) -> Result<Model, Error> {
         materials,
         scene,
         windows,
-        grids,
+        grids: Vec::new(),
         views,
         site,
         warnings: Vec::new(),
     };
+    // Grids last: a grid that takes cfsrad's default distances needs the model's units.
+    m.grids = f.grid.iter().map(|g| grid_of(&src, g, &m)).collect::<Result<Vec<_>, _>>()?;
     super::check::unique_names(&m)?;
     Ok(m)
 }
+
+/// cfsrad's work plane when a grid on a surface does not give its own: 0.8 m above the
+/// surface, 0.5 m cells (the peers' defaults are 0.76–0.8 m and 0.5–0.6 m).
+pub const DEFAULT_HEIGHT_M: f64 = 0.8;
+pub const DEFAULT_SPACING_M: f64 = 0.5;
 
 fn window(src: &Src, w: &Spanned<WindowT>) -> Result<Window, Error> {
     let origin = src.at(w.span());
@@ -162,7 +168,7 @@ fn window(src: &Src, w: &Spanned<WindowT>) -> Result<Window, Error> {
     super::build::window_from_files(t.name.get_ref(), files, bsdf, up, up_vector, origin, &src.root)
 }
 
-fn grid_of(src: &Src, g: &Spanned<GridT>) -> Result<Grid, Error> {
+fn grid_of(src: &Src, g: &Spanned<GridT>, m: &Model) -> Result<Grid, Error> {
     let origin = src.at(g.span());
     let t = g.get_ref();
     check_name(t.name.get_ref(), &src.at(t.name.span()), "grid")?;
@@ -170,8 +176,17 @@ fn grid_of(src: &Src, g: &Spanned<GridT>) -> Result<Grid, Error> {
         (Some(f), None) => grid::read_pts(&src.file(f, "sensor file")?)?,
         (None, Some(s)) => {
             let file = src.file(s, "grid surface")?;
-            let (Some(height), Some(spacing)) = (t.height, t.spacing) else {
-                return Err(Error::at(&origin, "a grid on a surface needs `height` and `spacing` (model units)"));
+            let default = |what: &str, metres: f64| -> Result<f64, Error> {
+                m.need_units(&format!("grid '{}' ({origin}): it gives no `{what}`, so cfsrad's {metres} m is used", t.name.get_ref()))?;
+                Ok(m.from_metres(metres))
+            };
+            let height = match t.height {
+                Some(h) => h,
+                None => default("height", DEFAULT_HEIGHT_M)?,
+            };
+            let spacing = match t.spacing {
+                Some(s) => s,
+                None => default("spacing", DEFAULT_SPACING_M)?,
             };
             grid::from_surface(&file, &src.root, height, spacing, &origin)?
         }
