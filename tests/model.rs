@@ -28,8 +28,20 @@ fn clear_xml(dir: &Path) -> std::path::PathBuf {
 fn box_model(dir: &Path, units: &str, s: f64) {
     let mats = "void plastic white\n0\n0\n5 .6 .6 .6 0 0\n\nvoid glass pane\n0\n0\n3 .9 .9 .9\n";
     write(dir, "materials.rad", mats);
-    let (w, d, h) = (4.0 * s, 5.0 * s, 3.0 * s);
-    let room = format!("!genbox white room {w} {d} {h} -i | xform -e\n");
+    let (w, d) = (4.0 * s, 5.0 * s);
+    // The room facing in, its south wall (y = 0) with an opening for the window (x 1..3,
+    // z 1..2): the outer loop, then the hole the other way round, joined by a seam.
+    let v = |x: f64, y: f64, z: f64| format!(" {} {} {}", x * s, y * s, z * s);
+    let p = |name: &str, pts: &[(f64, f64, f64)]| format!("white polygon {name}\n0\n0\n{}{}\n", pts.len() * 3, pts.iter().map(|&(x, y, z)| v(x, y, z)).collect::<String>());
+    let room = [
+        p("floor", &[(0., 0., 0.), (4., 0., 0.), (4., 5., 0.), (0., 5., 0.)]),
+        p("ceiling", &[(0., 0., 3.), (0., 5., 3.), (4., 5., 3.), (4., 0., 3.)]),
+        p("north", &[(0., 5., 0.), (4., 5., 0.), (4., 5., 3.), (0., 5., 3.)]),
+        p("west", &[(0., 0., 0.), (0., 5., 0.), (0., 5., 3.), (0., 0., 3.)]),
+        p("east", &[(4., 0., 0.), (4., 0., 3.), (4., 5., 3.), (4., 5., 0.)]),
+        p("south", &[(0., 0., 0.), (0., 0., 3.), (4., 0., 3.), (4., 0., 0.), (1., 0., 1.), (3., 0., 1.), (3., 0., 2.), (1., 0., 2.), (1., 0., 1.), (4., 0., 0.)]),
+    ]
+    .concat();
     write(dir, "room.rad", &room);
     // The window's polygon lies in the façade wall's plane, just inside.
     let y = 0.001 * s;

@@ -21,19 +21,54 @@ fn clear_xml(path: &Path) {
     cfsrad::bsdf::write_file(path, &file, &Default::default()).unwrap();
 }
 
-/// A 4 × 5 × 3 m room (genbox, inward), a CFS window in the façade at y = 0 whose polygon
-/// faces out of the room (-y), a plain window in the east wall (x = 4) facing into the room
-/// (-x), a floor grid of 1 m cells at 0.8 m.
+/// A polygon's text from vertices scaled by `s` and moved by `t`.
+fn poly(modifier: &str, name: &str, v: &[[f64; 3]], s: f64, t: [f64; 3]) -> String {
+    let mut x = format!("{modifier} polygon {name}\n0\n0\n{}", v.len() * 3);
+    for p in v {
+        x += &format!("  {} {} {}", p[0] * s + t[0], p[1] * s + t[1], p[2] * s + t[2]);
+    }
+    x + "\n"
+}
+
+/// A wall with a rectangular opening: the outer loop, then the hole the other way round,
+/// joined by a seam (as honeybee writes them).
+fn holed(o: [[f64; 3]; 4], h: [[f64; 3]; 4]) -> Vec<[f64; 3]> {
+    vec![o[0], o[1], o[2], o[3], h[0], h[3], h[2], h[1], h[0], o[3]]
+}
+
+/// The 4 × 5 × 3 room (units of `s`, moved by `t`), surfaces facing in, with openings for
+/// the south window (x 1..3, z 1..2 at y = 0) and the east one (y 1..3, z 1..2 at x = 4).
+fn room_text(s: f64, t: [f64; 3]) -> String {
+    let south = holed([[0., 0., 0.], [0., 0., 3.], [4., 0., 3.], [4., 0., 0.]], [[1., 0., 1.], [1., 0., 2.], [3., 0., 2.], [3., 0., 1.]]);
+    let east = holed([[4., 0., 0.], [4., 0., 3.], [4., 5., 3.], [4., 5., 0.]], [[4., 1., 1.], [4., 1., 2.], [4., 3., 2.], [4., 3., 1.]]);
+    [
+        poly("white", "floor", &[[0., 0., 0.], [4., 0., 0.], [4., 5., 0.], [0., 5., 0.]], s, t),
+        poly("white", "ceiling", &[[0., 0., 3.], [0., 5., 3.], [4., 5., 3.], [4., 0., 3.]], s, t),
+        poly("white", "north", &[[0., 5., 0.], [4., 5., 0.], [4., 5., 3.], [0., 5., 3.]], s, t),
+        poly("white", "west", &[[0., 0., 0.], [0., 5., 0.], [0., 5., 3.], [0., 0., 3.]], s, t),
+        poly("white", "south", &south, s, t),
+        poly("white", "east", &east, s, t),
+    ]
+    .concat()
+}
+
+/// That room, a CFS window in the south opening whose polygon faces out of the room (-y),
+/// a plain window in the east one facing into the room (-x), a floor grid of 1 m cells at
+/// 0.8 m.
 fn good(dir: &Path) -> String {
+    good_at(dir, 1.0, [0.0; 3], "m")
+}
+
+fn good_at(dir: &Path, s: f64, t: [f64; 3], units: &str) -> String {
     write(dir, "materials.rad", "void plastic white\n0\n0\n5 .6 .6 .6 0 0\n\nvoid glass pane\n0\n0\n3 .9 .9 .9\n");
-    write(dir, "room.rad", "!genbox white room 4 5 3 -i\n");
-    write(dir, "win.rad", "void polygon win\n0\n0\n12 1 0.001 1  3 0.001 1  3 0.001 2  1 0.001 2\n");
-    write(dir, "east.rad", "pane polygon east\n0\n0\n12 3.999 1 1  3.999 1 2  3.999 3 2  3.999 3 1\n");
-    write(dir, "floor.rad", "void polygon f\n0\n0\n12 0 0 0 4 0 0 4 5 0 0 5 0\n");
+    write(dir, "room.rad", &room_text(s, t));
+    write(dir, "win.rad", &poly("void", "win", &[[1., 0., 1.], [3., 0., 1.], [3., 0., 2.], [1., 0., 2.]], s, t));
+    write(dir, "east.rad", &poly("pane", "east", &[[4., 1., 1.], [4., 1., 2.], [4., 3., 2.], [4., 3., 1.]], s, t));
+    write(dir, "floor.rad", &poly("void", "f", &[[0., 0., 0.], [4., 0., 0.], [4., 5., 0.], [0., 5., 0.]], s, t));
     clear_xml(&dir.join("clear.xml"));
-    let toml = "[model]\nunits = \"m\"\nmaterials = [\"materials.rad\"]\nscene = [\"room.rad\"]\n\n[[window]]\nname = \"south\"\nfile = \"win.rad\"\nbsdf = \"clear.xml\"\n\n[[window]]\nname = \"east\"\nfile = \"east.rad\"\n\n[[grid]]\nname = \"floor\"\nsurface = \"floor.rad\"\nheight = 0.8\nspacing = 1.0\n";
-    write(dir, "cfsrad.toml", toml);
-    toml.to_string()
+    let toml = format!("[model]\nunits = \"{units}\"\nmaterials = [\"materials.rad\"]\nscene = [\"room.rad\"]\n\n[[window]]\nname = \"south\"\nfile = \"win.rad\"\nbsdf = \"clear.xml\"\n\n[[window]]\nname = \"east\"\nfile = \"east.rad\"\n\n[[grid]]\nname = \"floor\"\nsurface = \"floor.rad\"\nheight = 0.8\nspacing = 1.0\n");
+    write(dir, "cfsrad.toml", &toml);
+    toml
 }
 
 /// Every file under `dir` (relative), sorted.
@@ -152,8 +187,8 @@ fn a_window_polygon_facing_into_or_out_of_the_room_gets_the_same_room_normal() {
         let d = tempfile::tempdir().unwrap();
         good(d.path());
         if flip {
-            write(d.path(), "win.rad", "void polygon win\n0\n0\n12 1 0.001 2  3 0.001 2  3 0.001 1  1 0.001 1\n");
-            write(d.path(), "east.rad", "pane polygon east\n0\n0\n12 3.999 3 1  3.999 3 2  3.999 1 2  3.999 1 1\n");
+            write(d.path(), "win.rad", &poly("void", "win", &[[1., 0., 1.], [1., 0., 2.], [3., 0., 2.], [3., 0., 1.]], 1.0, [0.0; 3]));
+            write(d.path(), "east.rad", &poly("pane", "east", &[[4., 1., 1.], [4., 3., 1.], [4., 3., 2.], [4., 1., 2.]], 1.0, [0.0; 3]));
         }
         let o = check(d.path(), true);
         assert_eq!(o.code, 0, "{}", o.stderr);
@@ -171,13 +206,13 @@ fn a_missing_file_is_named_at_its_line() {
 
 #[test]
 fn an_undefined_modifier_is_found_in_its_file() {
-    refused(|d, _| write(d, "room.rad", "!genbox white room 4 5 3 -i\n\nwood polygon shelf\n0\n0\n12 0 1 1 1 1 1 1 2 1 0 2 1\n"), |_| "room.rad:3: ".into(), &["undefined modifier 'wood'"]);
+    refused(|d, _| write(d, "room.rad", &format!("!genbox white box 1 1 1 | xform -t 1 3 0\n{}\nwood polygon shelf\n0\n0\n12 0 1 1 1 1 1 1 2 1 0 2 1\n", room_text(1.0, [0.0; 3]))), |_| "room.rad:27: ".into(), &["undefined modifier 'wood'"]);
 }
 
 #[test]
 fn a_non_planar_or_zero_area_window_is_refused() {
-    refused(|d, _| write(d, "win.rad", "void polygon win\n0\n0\n12 1 0.001 1  3 0.001 1  3 0.3 2  1 0.001 2\n"), |_| "win.rad:1: ".into(), &["is not planar", "vertex"]);
-    refused(|d, _| write(d, "win.rad", "void polygon win\n0\n0\n12 1 0.001 1  2 0.001 1  3 0.001 1  4 0.001 1\n"), |_| "win.rad:1: ".into(), &["has no area"]);
+    refused(|d, _| write(d, "win.rad", "void polygon win\n0\n0\n12 1 0 1  3 0 1  3 0.3 2  1 0 2\n"), |_| "win.rad:1: ".into(), &["is not planar", "vertex"]);
+    refused(|d, _| write(d, "win.rad", "void polygon win\n0\n0\n12 1 0 1  2 0 1  3 0 1  4 0 1\n"), |_| "win.rad:1: ".into(), &["has no area"]);
 }
 
 #[test]
@@ -188,7 +223,7 @@ fn a_window_facing_away_from_every_sensor_is_refused() {
             write(d, "out.pts", "1 -2 1 0 1 0\n2 -2 1 0 1 0\n");
             set_toml(d, "surface = \"floor.rad\"\nheight = 0.8\nspacing = 1.0", "file = \"out.pts\"");
         },
-        |d| toml_line(d, "name = \"south\""),
+        |d| toml_line(d, "[[window]]"),
         &["window 'south' faces away from every sensor"],
     );
 }
@@ -260,13 +295,9 @@ fn sensors_outside_the_model_are_a_warning_that_says_how_many_and_where() {
     // The geometry in feet, away from the origin (site coordinates); the grid beside it
     // in metres, as it shipped.
     let d = tempfile::tempdir().unwrap();
-    good(d.path());
-    write(d.path(), "room.rad", "!genbox white room 13 16 10 -i | xform -t 30 30 0\n");
-    write(d.path(), "win.rad", "void polygon win\n0\n0\n12 33 30.001 3  40 30.001 3  40 30.001 6  33 30.001 6\n");
-    write(d.path(), "east.rad", "pane polygon east\n0\n0\n12 42.999 33 3  42.999 33 6  42.999 40 6  42.999 40 3\n");
+    good_at(d.path(), 1.0 / 0.3048, [30.0, 30.0, 0.0], "ft");
     write(d.path(), "metres.pts", &(0..6).map(|k| format!("{} {} 0.76 0 0 1\n", 9.5 + 0.5 * k as f64, 10.0)).collect::<String>());
     write(d.path(), "feet.pts", "35 35 2.5 0 0 1\n38 40 2.5 0 0 1\n");
-    set_toml(d.path(), "units = \"m\"", "units = \"ft\"");
     set_toml(d.path(), "surface = \"floor.rad\"\nheight = 0.8\nspacing = 1.0", "file = \"feet.pts\"\n\n[[grid]]\nname = \"metres\"\nfile = \"metres.pts\"");
     let o = check(d.path(), false);
     assert_eq!(o.code, 0, "{}", o.stderr);
@@ -285,7 +316,7 @@ fn sensors_inside_a_solid_are_a_warning_that_says_how_many_and_where() {
     good(d.path());
     // A 0.5 m column from floor to ceiling around the sensor at (2.5, 2.5); another at the
     // far end holding no sensor.
-    write(d.path(), "room.rad", "!genbox white room 4 5 3 -i\n!genbox white column 0.5 0.5 3 | xform -t 2.25 2.25 0\n!genbox white column2 0.3 0.3 3 | xform -t 0.1 4.6 0\n");
+    write(d.path(), "room.rad", &format!("{}!genbox white column 0.5 0.5 3 | xform -t 2.25 2.25 0\n!genbox white column2 0.3 0.3 3 | xform -t 0.1 4.6 0\n", room_text(1.0, [0.0; 3])));
     let o = check(d.path(), false);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let warn = o.stderr.lines().find(|l| l.contains("grid 'floor'")).unwrap_or_else(|| panic!("{}", o.stderr));

@@ -19,6 +19,7 @@ fn write(p: &Path, text: &str) {
 /// bsdf2klems (its files carry the AngleBasis block that honeybee looks for).
 fn lambertian_xml(engine: &Engine, out: &Path) {
     let o = cfsrad::radiance::Run::new(engine, "bsdf2klems").args(["-n", "4", "+forward", "-e", "lamb(ix,iy,iz,ox,oy,oz)=if(-iz*oz,0.5/PI,0);", "lamb"]).output(None).unwrap();
+    std::fs::create_dir_all(out.parent().unwrap()).unwrap();
     std::fs::write(out, &o.stdout).unwrap();
 }
 
@@ -28,6 +29,10 @@ fn polygon(modifier: &str, name: &str, v: &[[f64; 3]]) -> String {
         s += &format!(" {} {} {}", p[0], p[1], p[2]);
     }
     s + "\n"
+}
+
+fn holed(o: [[f64; 3]; 4], h: [[f64; 3]; 4]) -> Vec<[f64; 3]> {
+    vec![o[0], o[1], o[2], o[3], h[0], h[3], h[2], h[1], h[0], o[3]]
 }
 
 /// A 4 × 5 × 3 room in honeybee's layout: walls facing out (as honeybee writes them), a plain
@@ -40,10 +45,12 @@ fn handmade(engine: &Engine, top: &Path) -> PathBuf {
     write(&d.join("scene/envelope.blk"), "void plastic wall\n0\n0\n5 0 0 0 0 0\n");
     let walls = [
         ("floor", vec![[0.0, 0.0, 0.0], [0.0, 5.0, 0.0], [4.0, 5.0, 0.0], [4.0, 0.0, 0.0]]),
-        ("roof", vec![[0.0, 0.0, 3.0], [4.0, 0.0, 3.0], [4.0, 5.0, 3.0], [0.0, 5.0, 3.0]]),
-        ("south", vec![[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [4.0, 0.0, 3.0], [0.0, 0.0, 3.0]]),
+        // Walls and roof with their openings, as honeybee writes them: the outer loop, the
+        // hole the other way round, a seam.
+        ("roof", holed([[0.0, 0.0, 3.0], [4.0, 0.0, 3.0], [4.0, 5.0, 3.0], [0.0, 5.0, 3.0]], [[1.0, 2.0, 3.0], [3.0, 2.0, 3.0], [3.0, 3.0, 3.0], [1.0, 3.0, 3.0]])),
+        ("south", holed([[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [4.0, 0.0, 3.0], [0.0, 0.0, 3.0]], [[1.0, 0.0, 1.0], [3.0, 0.0, 1.0], [3.0, 0.0, 2.0], [1.0, 0.0, 2.0]])),
         ("north", vec![[4.0, 5.0, 0.0], [0.0, 5.0, 0.0], [0.0, 5.0, 3.0], [4.0, 5.0, 3.0]]),
-        ("east", vec![[4.0, 0.0, 0.0], [4.0, 5.0, 0.0], [4.0, 5.0, 3.0], [4.0, 0.0, 3.0]]),
+        ("east", holed([[4.0, 0.0, 0.0], [4.0, 5.0, 0.0], [4.0, 5.0, 3.0], [4.0, 0.0, 3.0]], [[4.0, 1.0, 1.0], [4.0, 3.0, 1.0], [4.0, 3.0, 2.0], [4.0, 1.0, 2.0]])),
         ("west", vec![[0.0, 5.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 3.0], [0.0, 5.0, 3.0]]),
     ];
     write(&d.join("scene/envelope.rad"), &walls.iter().map(|(n, v)| polygon("wall", n, v)).collect::<String>());
@@ -186,7 +193,10 @@ fn a_folder_written_by_honeybee_radiance_is_a_model() {
     let rep = model::check::run(&mut m, engine, t.path()).unwrap();
     assert_eq!(m.window("plainwin").unwrap().room_normal, [0.0, 1.0, 0.0]);
     assert_eq!(m.window("cfsgroup").unwrap().room_normal, [-1.0, 0.0, 0.0]);
-    assert!(rep.warnings.is_empty(), "{:?}", rep.warnings);
+    // Honeybee's surfaces face out of the room: the inside-a-solid check says it cannot be made.
+    assert_eq!(rep.warnings.len(), 1, "{:?}", rep.warnings);
+    assert!(rep.warnings[0].contains("surfaces face out of it"), "{:?}", rep.warnings);
+    assert_eq!(rep.grids[0].in_solid, 0);
     // `cfsrad model check` on it: the CFS figures are the lambertian's τ = 0.5 (bsdf2klems
     // integrates the function by sampling: 1e-3).
     let o = Command::new(env!("CARGO_BIN_EXE_cfsrad")).args(["model", "check", "--json"]).arg(&d).output().unwrap();

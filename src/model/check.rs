@@ -61,13 +61,24 @@ pub fn run(m: &mut Model, engine: &Engine, dir: &Path) -> Result<Report, Error> 
     if let Err(e) = oc.build(engine, &oct) {
         return Err(locate_oconv_error(&e.to_string(), m).unwrap_or_else(|| e.into()));
     }
-    super::orient::orient(m, engine, &oct)?;
+    let sides = super::orient::orient(m, engine, &oct)?;
     let bounds = bbox(engine, m)?;
     let mut warnings = Vec::new();
+    for (w, side) in m.windows.iter().zip(&sides) {
+        // Closed on both sides: the wall behind the window has no opening (a common slip:
+        // the pane drawn in front of a solid wall); no daylight would reach it.
+        if side.escape_front == 0 && side.escape_back == 0 {
+            warnings.push(format!("{}: window '{}': no ray from either side of it reaches the sky: the wall behind it has no opening? (no daylight would pass)", w.origin, w.name));
+        }
+    }
     let mut grids = Vec::new();
+    let faces_out = faces_out(engine, &oct, m)?;
+    if faces_out && !m.grids.is_empty() {
+        warnings.push(format!("{}: the room's surfaces face out of it (as honeybee writes them): a sensor inside a solid cannot be told from one in the room by the surfaces it sees, so that check is not made", m.path.display()));
+    }
     for g in &m.grids {
         let outside: Vec<usize> = (0..g.sensors.len()).filter(|&i| (0..3).any(|k| g.sensors[i][k] < bounds.0[k] || g.sensors[i][k] > bounds.1[k])).collect();
-        let in_solid = in_solid(engine, &oct, m, &g.sensors)?;
+        let in_solid = if faces_out { Vec::new() } else { in_solid(engine, &oct, m, &g.sensors)? };
         if !outside.is_empty() {
             let hint = if m.units == super::Units::Feet { " (a grid in metres beside geometry in feet?)" } else { "" };
             warnings.push(format!("{}: grid '{}': {} of {} sensors lie outside the model's bounds {}..{}{hint}: {}", g.origin, g.name, outside.len(), g.sensors.len(), p3(bounds.0), p3(bounds.1), where_(&g.sensors, &outside)));
@@ -127,28 +138,55 @@ fn bbox(engine: &Engine, m: &Model) -> Result<([f64; 3], [f64; 3]), Error> {
     Ok(([v[0], v[2], v[4]], [v[1], v[3], v[5]]))
 }
 
-/// Sensors that see the back of a surface along most of the six axis directions.
-fn in_solid(engine: &Engine, oct: &Path, m: &Model, sensors: &[[f64; 6]]) -> Result<Vec<usize>, Error> {
+/// Whether the room's surfaces face out of it: seen from just inside each window (a point
+/// known to be in the room), more of the surfaces hit along the axes show their backs.
+fn faces_out(engine: &Engine, oct: &Path, m: &Model) -> Result<bool, Error> {
+    let probes: Vec<[f64; 6]> = m
+        .windows
+        .iter()
+        .map(|w| {
+            let c = w.polygons[0].centroid();
+            let e = 1e-3 * w.area().sqrt().max(1e-3);
+            [c[0] + e * w.room_normal[0], c[1] + e * w.room_normal[1], c[2] + e * w.room_normal[2], 0.0, 0.0, 1.0]
+        })
+        .collect();
+    if probes.is_empty() {
+        return Ok(false);
+    }
+    let (back, front) = axis_hits(engine, oct, m, &probes)?.iter().fold((0, 0), |(b, f), h| (b + h.0, f + h.1));
+    Ok(back > front)
+}
+
+/// Per point, how many of the six axis rays hit the back of a surface, and how many its front.
+fn axis_hits(engine: &Engine, oct: &Path, m: &Model, points: &[[f64; 6]]) -> Result<Vec<(usize, usize)>, Error> {
     use crate::radiance::rtrace::{Ray, Rtrace};
-    const AXES: [[f64; 3]; 6] = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
-    let rays: Vec<Ray> = sensors.iter().flat_map(|s| AXES.iter().map(move |d| Ray::new([s[0], s[1], s[2]], *d))).collect();
+    let rays: Vec<Ray> = points.iter().flat_map(|s| AXES.iter().map(move |d| Ray::new([s[0], s[1], s[2]], *d))).collect();
     let rt = Rtrace::new(oct).options(crate::radiance::RenderOptions { ab: Some(0), ..Default::default() }).output("LN").cwd(&m.root);
     let mut p = rt.spawn(engine)?;
     let mut v = Vec::new();
     p.trace_raw(&rays, &mut v)?;
     p.finish()?;
-    let mut found = Vec::new();
-    for (k, _) in sensors.iter().enumerate() {
-        let back = (0..6)
-            .filter(|&a| {
+    Ok((0..points.len())
+        .map(|k| {
+            let (mut back, mut front) = (0, 0);
+            for (a, d) in AXES.iter().enumerate() {
                 let r = &v[(k * 6 + a) * 4..(k * 6 + a + 1) * 4];
-                let d = AXES[a];
-                r[0] < 1e9 && (d[0] * r[1] as f64 + d[1] * r[2] as f64 + d[2] * r[3] as f64) > 0.0
-            })
-            .count();
-        if back >= 4 {
-            found.push(k);
-        }
-    }
-    Ok(found)
+                if r[0] < 1e9 {
+                    if d[0] * r[1] as f64 + d[1] * r[2] as f64 + d[2] * r[3] as f64 > 0.0 {
+                        back += 1;
+                    } else {
+                        front += 1;
+                    }
+                }
+            }
+            (back, front)
+        })
+        .collect())
+}
+
+const AXES: [[f64; 3]; 6] = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]];
+
+/// Sensors that see the back of a surface along most of the six axis directions.
+fn in_solid(engine: &Engine, oct: &Path, m: &Model, sensors: &[[f64; 6]]) -> Result<Vec<usize>, Error> {
+    Ok(axis_hits(engine, oct, m, sensors)?.iter().enumerate().filter(|(_, h)| h.0 >= 4).map(|(k, _)| k).collect())
 }
