@@ -153,12 +153,15 @@ fn faces_out(engine: &Engine, oct: &Path, m: &Model) -> Result<bool, Error> {
     if probes.is_empty() {
         return Ok(false);
     }
-    let (back, front) = axis_hits(engine, oct, m, &probes)?.iter().fold((0, 0), |(b, f), h| (b + h.0, f + h.1));
+    // Hits closer than 10 offsets are the window itself (a plain window is in the scene).
+    let near = 1e-2 * m.windows.iter().map(|w| w.area().sqrt()).fold(f64::INFINITY, f64::min).max(1e-3);
+    let (back, front) = axis_hits(engine, oct, m, &probes, near)?.iter().fold((0, 0), |(b, f), h| (b + h.0, f + h.1));
     Ok(back > front)
 }
 
-/// Per point, how many of the six axis rays hit the back of a surface, and how many its front.
-fn axis_hits(engine: &Engine, oct: &Path, m: &Model, points: &[[f64; 6]]) -> Result<Vec<(usize, usize)>, Error> {
+/// Per point, how many of the six axis rays hit the back of a surface, and how many its
+/// front (hits nearer than `near` not counted).
+fn axis_hits(engine: &Engine, oct: &Path, m: &Model, points: &[[f64; 6]], near: f64) -> Result<Vec<(usize, usize)>, Error> {
     use crate::radiance::rtrace::{Ray, Rtrace};
     let rays: Vec<Ray> = points.iter().flat_map(|s| AXES.iter().map(move |d| Ray::new([s[0], s[1], s[2]], *d))).collect();
     let rt = Rtrace::new(oct).options(crate::radiance::RenderOptions { ab: Some(0), ..Default::default() }).output("LN").cwd(&m.root);
@@ -171,7 +174,7 @@ fn axis_hits(engine: &Engine, oct: &Path, m: &Model, points: &[[f64; 6]]) -> Res
             let (mut back, mut front) = (0, 0);
             for (a, d) in AXES.iter().enumerate() {
                 let r = &v[(k * 6 + a) * 4..(k * 6 + a + 1) * 4];
-                if r[0] < 1e9 {
+                if r[0] < 1e9 && r[0] as f64 > near {
                     if d[0] * r[1] as f64 + d[1] * r[2] as f64 + d[2] * r[3] as f64 > 0.0 {
                         back += 1;
                     } else {
@@ -188,5 +191,5 @@ const AXES: [[f64; 3]; 6] = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0],
 
 /// Sensors that see the back of a surface along most of the six axis directions.
 fn in_solid(engine: &Engine, oct: &Path, m: &Model, sensors: &[[f64; 6]]) -> Result<Vec<usize>, Error> {
-    Ok(axis_hits(engine, oct, m, sensors)?.iter().enumerate().filter(|(_, h)| h.0 >= 4).map(|(k, _)| k).collect())
+    Ok(axis_hits(engine, oct, m, sensors, 0.0)?.iter().enumerate().filter(|(_, h)| h.0 >= 4).map(|(k, _)| k).collect())
 }
