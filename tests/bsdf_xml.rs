@@ -224,9 +224,9 @@ fn layouts_separators_units_and_skipped_wavelengths() {
 /// (line, column) of an error, and its text.
 fn parse_error(text: &str) -> (usize, usize, String) {
     match bsdf::read_str(text, "bad.xml", &mut Registry::standard()) {
-        Err(Error::Parse { file, line, col, what }) => {
-            assert_eq!(file, "bad.xml");
-            (line, col, what)
+        Err(Error::Parse(p)) => {
+            assert_eq!(p.file, "bad.xml");
+            (p.line, p.col, p.what)
         }
         other => panic!("expected a parse error, got {other:?}"),
     }
@@ -294,7 +294,7 @@ fn bad_files_give_line_and_column() {
     for cut in (0..good.len()).step_by(37).chain([good.len() - 3]) {
         let t = &good[..cut];
         match bsdf::read_str(t, "cut.xml", &mut Registry::standard()) {
-            Err(Error::Parse { line, col, .. }) => assert!(line >= 1 && col >= 1),
+            Err(Error::Parse(p)) => assert!(p.line >= 1 && p.col >= 1),
             Err(Error::Invalid { .. }) => {}
             other => panic!("cut at {cut}: {other:?}"),
         }

@@ -104,12 +104,36 @@ fn skipped_wavelengths(text: &str) -> Vec<String> {
 pub enum Error {
     #[error("{}: {source}", path.display())]
     Io { path: PathBuf, source: std::io::Error },
-    #[error("{file}:{line}:{col}: {what}")]
-    Parse { file: String, line: usize, col: usize, what: String },
+    // Kept small (a box, `Box<str>`s): the errors that carry a `bsdf::Error` (mkillum's) stay
+    // under clippy's `result_large_err` bound.
+    #[error("{0}")]
+    Parse(Box<ParseError>),
     #[error("{file}: {what}")]
-    Unsupported { file: String, what: String },
+    Unsupported { file: String, what: Box<str> },
     #[error("{file}: {what}")]
-    Invalid { file: String, what: String },
+    Invalid { file: String, what: Box<str> },
+}
+
+/// Where in a file it could not be read, and what was expected there.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}:{line}:{col}: {what}")]
+pub struct ParseError {
+    pub file: String,
+    pub line: usize,
+    pub col: usize,
+    pub what: String,
+}
+
+impl Error {
+    pub(crate) fn parse(file: impl Into<String>, line: usize, col: usize, what: impl Into<String>) -> Error {
+        Error::Parse(Box::new(ParseError { file: file.into(), line, col, what: what.into() }))
+    }
+    pub(crate) fn invalid(file: impl Into<String>, what: impl Into<Box<str>>) -> Error {
+        Error::Invalid { file: file.into(), what: what.into() }
+    }
+    pub(crate) fn unsupported(file: impl Into<String>, what: impl Into<Box<str>>) -> Error {
+        Error::Unsupported { file: file.into(), what: what.into() }
+    }
 }
 
 /// f(o, i) for every outgoing patch o (rows) and incident patch i (columns).

@@ -174,8 +174,36 @@ pub fn convert_measured(
         unmeasured_treatment: "set to zero (not measured)".into(),
         ..Report::default()
     };
+    check_one_file_per_incidence(measured)?;
+    let (isym, material) = agreed_headers(measured, opts, &mut report)?;
+    let sources = symmetry::expand(measured, isym)?;
+    let (cols_out, rows) = opts.basis.bases();
+    let (m, rows_report) = tregenza_matrix(measured, &sources, &rows, &mut report);
+    report.max_rel_diff = rows_report.iter().map(|r| r.rel_diff).fold(0.0, f64::max);
+    report.incidences = rows_report;
+    report.material = material.clone();
+    report.isym = isym;
+    summarise_files(measured, opts, &mut report);
+    if report.max_rel_diff > TAU_TOLERANCE {
+        return Err(Error::Inconsistent {
+            what: format!(
+                "internal check failed: τ from the matrix differs from τ of the samples by {:.3e} (relative)",
+                report.max_rel_diff
+            ),
+        });
+    }
+    let m = if cols_out.same_definition(&m.cols) {
+        m
+    } else {
+        crate::bsdf::rebin(&m, cols_out.clone(), rows.clone())
+    };
+    report.column_basis = m.cols.name().into();
+    report.row_basis = m.rows.name().into();
+    Ok((bsdf_file(material, m), report))
+}
 
-    // One incidence per file.
+/// One file per incidence.
+fn check_one_file_per_incidence(measured: &[MeasuredFile]) -> Result<(), Error> {
     let mut by_incidence: Vec<Option<usize>> = vec![None; 145];
     for (i, f) in measured.iter().enumerate() {
         let t = f.incidence.tregenza_index();
@@ -194,8 +222,15 @@ pub fn convert_measured(
         }
         by_incidence[t] = Some(i);
     }
+    Ok(())
+}
 
-    // #Isym and #material must agree across files.
+/// `#Isym` and `#material`, which must agree across files (or their defaults, with a warning).
+fn agreed_headers(
+    measured: &[MeasuredFile],
+    opts: &ConvertOptions,
+    report: &mut Report,
+) -> Result<(u8, String), Error> {
     let mut isym: Option<(u8, &MeasuredFile, usize)> = None;
     let mut material: Option<(&str, &MeasuredFile, usize)> = None;
     for f in measured {
@@ -232,14 +267,17 @@ pub fn convert_measured(
             }
         }
     }
+    let mut warn = |what: &str| {
+        report.warnings.push(Warning {
+            file: measured[0].name.clone(),
+            line: None,
+            what: what.into(),
+        })
+    };
     let isym = match isym {
         Some((n, _, _)) => n,
         None => {
-            report.warnings.push(Warning {
-                file: measured[0].name.clone(),
-                line: None,
-                what: "no #Isym header in any file: assuming 0 (no symmetry)".into(),
-            });
+            warn("no #Isym header in any file: assuming 0 (no symmetry)");
             0
         }
     };
@@ -247,25 +285,27 @@ pub fn convert_measured(
         (Some(m), _) => m.clone(),
         (None, Some((m, _, _))) => m.to_string(),
         (None, None) => {
-            report.warnings.push(Warning {
-                file: measured[0].name.clone(),
-                line: None,
-                what: "no #material header: naming the material 'unnamed'".into(),
-            });
+            warn("no #material header: naming the material 'unnamed'");
             "unnamed".into()
         }
     };
+    Ok((isym, material))
+}
 
-    let sources = symmetry::expand(measured, isym)?;
-    let (cols_out, rows) = opts.basis.bases();
+/// The matrix with Tregenza columns: each incidence's cells (measured, or mapped from the
+/// file symmetry derives it from) integrated over the `rows` basis; τ in and out per column.
+fn tregenza_matrix(
+    measured: &[MeasuredFile],
+    sources: &[Source],
+    rows: &Arc<basis::Basis>,
+    report: &mut Report,
+) -> (Matrix, Vec<report::IncidenceReport>) {
     let treg = basis::standard(basis::EPFL_TREGENZA);
-    let mut m = Matrix::zeros(treg.clone(), rows.clone());
+    let mut m = Matrix::zeros(treg, rows.clone());
     let omega = rows.proj_solid_angles();
-    let all = Incidence::all();
     let mut flux = vec![0.0; rows.len()];
-    let mut tau_out = vec![0.0; 145];
     let mut rows_report = Vec::with_capacity(145);
-    for (ti, inc) in all.iter().enumerate() {
+    for (ti, inc) in Incidence::all().iter().enumerate() {
         let (file, map) = match sources[ti] {
             Source::Measured(f) => (&measured[f], None),
             Source::Derived { from, map } => (&measured[from], Some(map)),
@@ -275,15 +315,14 @@ pub fn convert_measured(
             Some(mp) => file.cells.iter().map(|c| mp.apply_cell(c)).collect(),
         };
         flux.iter_mut().for_each(|x| *x = 0.0);
-        convert::integrate_cells(&cells, &rows, &mut flux);
+        convert::integrate_cells(&cells, rows, &mut flux);
         let col = inc.column();
         let mut t = 0.0;
-        for o in 0..rows.len() {
-            let f = flux[o] / omega[o];
+        for (o, (&fl, &om)) in flux.iter().zip(&omega).enumerate() {
+            let f = fl / om;
             m.set(o, col, f);
-            t += f * omega[o];
+            t += f * om;
         }
-        tau_out[col] = t;
         let tau_in: f64 = cells.iter().map(|c| c.value * c.proj_solid_angle()).sum();
         if let Some(mp) = map {
             report.derived.push(report::Derived {
@@ -311,10 +350,11 @@ pub fn convert_measured(
             rel_diff: rel_diff(tau_in, t),
         });
     }
-    report.max_rel_diff = rows_report.iter().map(|r| r.rel_diff).fold(0.0, f64::max);
-    report.incidences = rows_report;
-    report.material = material.clone();
-    report.isym = isym;
+    (m, rows_report)
+}
+
+/// What the report says of the files: counts, grid, negatives, their warnings.
+fn summarise_files(measured: &[MeasuredFile], opts: &ConvertOptions, report: &mut Report) {
     report.files_read = measured.len();
     report.measured = measured.len();
     report.derived_count = report.derived.len();
@@ -339,22 +379,6 @@ pub fn convert_measured(
             });
         }
     }
-    if report.max_rel_diff > TAU_TOLERANCE {
-        return Err(Error::Inconsistent {
-            what: format!(
-                "internal check failed: τ from the matrix differs from τ of the samples by {:.3e} (relative)",
-                report.max_rel_diff
-            ),
-        });
-    }
-    let m = if cols_out.same_definition(&treg) {
-        m
-    } else {
-        crate::bsdf::rebin(&m, cols_out.clone(), rows.clone())
-    };
-    report.column_basis = m.cols.name().into();
-    report.row_basis = m.rows.name().into();
-    Ok((bsdf_file(material, m), report))
 }
 
 /// A 145 × 145 matrix of transmission coefficients (flux fractions): line i is incidence
@@ -366,7 +390,52 @@ pub fn convert_matrix_text(
     opts: &ConvertOptions,
 ) -> Result<(BsdfFile, Report), Error> {
     let treg = basis::standard(basis::EPFL_TREGENZA);
-    let n = treg.len();
+    let (coeffs, warnings, negatives) = read_coefficients(text, name, treg.len())?;
+    let mut m = Matrix::zeros(treg.clone(), treg.clone());
+    for (i, row) in coeffs.iter().enumerate() {
+        for (j, c) in row.iter().enumerate() {
+            let c = if opts.clamp_negative { c.max(0.0) } else { *c };
+            m.set(j, i, c / treg.proj_solid_angle(j));
+        }
+    }
+    let material = opts.material.clone().unwrap_or_else(|| {
+        std::path::Path::new(name)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "unnamed".into())
+    });
+    let taus: Vec<f64> = coeffs
+        .iter()
+        .map(|r| {
+            r.iter()
+                .map(|c| if opts.clamp_negative { c.max(0.0) } else { *c })
+                .sum()
+        })
+        .collect();
+    let mut report = matrix_report(m, &taus, "matrix", Some(name), opts, material)?;
+    report.1.warnings = warnings;
+    report.1.negative_values = negatives;
+    report.1.negatives_clamped = opts.clamp_negative;
+    Ok(report)
+}
+
+/// A perfectly clear sample: all light leaves straight through, τ = 1.
+pub fn identity(opts: &ConvertOptions) -> Result<(BsdfFile, Report), Error> {
+    let treg = basis::standard(basis::EPFL_TREGENZA);
+    let mut m = Matrix::zeros(treg.clone(), treg.clone());
+    for i in 0..treg.len() {
+        m.set(i, i, 1.0 / treg.proj_solid_angle(i));
+    }
+    let material = opts
+        .material
+        .clone()
+        .unwrap_or_else(|| "clear (identity)".into());
+    matrix_report(m, &[1.0; 145], "identity", None, opts, material)
+}
+
+/// The lines of coefficients of [`convert_matrix_text`], `n` per line and `n` lines; the
+/// warnings for negative values and their count.
+fn read_coefficients(text: &str, name: &str, n: usize) -> Result<(Vec<Vec<f64>>, Vec<Warning>, usize), Error> {
     let mut coeffs: Vec<Vec<f64>> = Vec::with_capacity(n);
     let mut last_line = 0;
     let mut warnings = Vec::new();
@@ -420,46 +489,7 @@ pub fn convert_matrix_text(
             what: format!("expected {n} lines of coefficients, found {}", coeffs.len()),
         });
     }
-    let mut m = Matrix::zeros(treg.clone(), treg.clone());
-    for (i, row) in coeffs.iter().enumerate() {
-        for (j, c) in row.iter().enumerate() {
-            let c = if opts.clamp_negative { c.max(0.0) } else { *c };
-            m.set(j, i, c / treg.proj_solid_angle(j));
-        }
-    }
-    let material = opts.material.clone().unwrap_or_else(|| {
-        std::path::Path::new(name)
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "unnamed".into())
-    });
-    let taus: Vec<f64> = coeffs
-        .iter()
-        .map(|r| {
-            r.iter()
-                .map(|c| if opts.clamp_negative { c.max(0.0) } else { *c })
-                .sum()
-        })
-        .collect();
-    let mut report = matrix_report(m, &taus, "matrix", Some(name), opts, material)?;
-    report.1.warnings = warnings;
-    report.1.negative_values = negatives;
-    report.1.negatives_clamped = opts.clamp_negative;
-    Ok(report)
-}
-
-/// A perfectly clear sample: all light leaves straight through, τ = 1.
-pub fn identity(opts: &ConvertOptions) -> Result<(BsdfFile, Report), Error> {
-    let treg = basis::standard(basis::EPFL_TREGENZA);
-    let mut m = Matrix::zeros(treg.clone(), treg.clone());
-    for i in 0..treg.len() {
-        m.set(i, i, 1.0 / treg.proj_solid_angle(i));
-    }
-    let material = opts
-        .material
-        .clone()
-        .unwrap_or_else(|| "clear (identity)".into());
-    matrix_report(m, &[1.0; 145], "identity", None, opts, material)
+    Ok((coeffs, warnings, negatives))
 }
 
 fn matrix_report(

@@ -23,7 +23,7 @@ pub(super) struct Ctx<'a> {
 impl Ctx<'_> {
     fn err(&self, at: usize, what: impl Into<String>) -> Error {
         let (line, col) = line_col(self.text, at);
-        Error::Parse { file: self.file.to_string(), line, col, what: what.into() }
+        Error::parse(self.file, line, col, what)
     }
 }
 
@@ -268,10 +268,10 @@ pub fn read_str(text: &str, file: &str) -> Result<TreeFile, Error> {
         return Err(cx.err(text.len(), format!("file ends inside <{name}> (opened at line {})", line_col(text, *at).0)));
     }
     let Some(ndim) = ndim else {
-        return Err(Error::Invalid { file: file.into(), what: "missing IncidentDataStructure".into() });
+        return Err(Error::invalid(file, "missing IncidentDataStructure"));
     };
     if blocks.is_empty() {
-        return Err(Error::Invalid { file: file.into(), what: "no Visible tensor-tree block".into() });
+        return Err(Error::invalid(file, "no Visible tensor-tree block"));
     }
     if negatives > 0 {
         notes.push(format!("{negatives} negative values read as 0 (as Radiance does)"));

@@ -1,64 +1,10 @@
-//! The LBNL WindowElement XML (matrix BSDFs), as current Radiance reads it.
-//!
-//! Precision: Radiance stores matrix values as C `float`. The reader rounds every value to
-//! the nearest f32 (so what we analyse is what Radiance renders), and the writer prints the
-//! shortest decimal that reads back as the same f32. Hence read → write → read is exact and
-//! write → read → write gives the same bytes; a matrix computed in f64 and written loses
-//! what Radiance would lose anyway (relative 6e-8).
+//! The reader: quick-xml events into a `BsdfFile`, with `file:line:col` errors.
 
-use super::{BsdfFile, Component, Direction, Error, Material, Matrix, Wavelength};
-use crate::basis::{Basis, KLEMS_FULL, KLEMS_HALF, KLEMS_QUARTER, Registry};
+use super::line_col;
+use crate::basis::{Basis, Registry};
+use crate::bsdf::{BsdfFile, Component, Direction, Error, Material, Matrix, Wavelength};
 use quick_xml::events::Event;
-use std::collections::HashMap;
-use std::io::{self, Write};
-use std::path::Path;
 use std::sync::Arc;
-
-/// Options of the writer.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct WriteOptions {
-    /// Leave out the AngleBasis definitions of non-Klems bases (the paper's Table 1 form).
-    /// Such files load only where the EPFL bases are built in: stock Radiance rejects them.
-    pub legacy: bool,
-}
-
-/// Reads a matrix BSDF file; bases defined in the file are checked against the standard
-/// registry (Klems + the EPFL patch set).
-pub fn read_file(path: &Path) -> Result<BsdfFile, Error> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
-    let name = path.display().to_string();
-    let text = match std::str::from_utf8(&bytes) {
-        Ok(t) => t,
-        Err(e) => {
-            let (line, col) = line_col(&bytes, e.valid_up_to());
-            return Err(Error::Parse { file: name, line, col, what: "not valid UTF-8 text".into() });
-        }
-    };
-    let mut registry = Registry::global().clone();
-    read_str(text, &name, &mut registry)
-}
-
-/// Reads a matrix BSDF from text. Bases the file defines are added to `registry`; a name
-/// the registry knows with a different definition is an error showing both.
-pub fn read_str(text: &str, source_name: &str, registry: &mut Registry) -> Result<BsdfFile, Error> {
-    Parser::new(text, source_name, registry).run()
-}
-
-/// Writes `file` to `path` atomically (nothing is left behind on failure).
-pub fn write_file(path: &Path, file: &BsdfFile, opts: &WriteOptions) -> Result<(), Error> {
-    let name = path.display().to_string();
-    check_writable(file, &name)?;
-    crate::fsutil::write_atomic(path, |w| emit(w, file, opts)).map_err(|source| Error::Io { path: path.to_path_buf(), source })
-}
-
-/// Writes `file` as XML to any writer (validated first, so an invalid file writes nothing).
-pub fn write_to(w: &mut dyn Write, file: &BsdfFile, opts: &WriteOptions) -> Result<(), Error> {
-    check_writable(file, "<output>")?;
-    emit(w, file, opts).map_err(|source| Error::Io { path: "<output>".into(), source })
-}
-
-// ---------------------------------------------------------------------------------------
-// Reader
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Tag {
@@ -150,7 +96,7 @@ struct PendingBlock {
     at: usize,
 }
 
-struct Parser<'a, 'r> {
+pub(super) struct Parser<'a, 'r> {
     text: &'a str,
     file: &'a str,
     registry: &'r mut Registry,
@@ -168,7 +114,7 @@ struct Parser<'a, 'r> {
 }
 
 impl<'a, 'r> Parser<'a, 'r> {
-    fn new(text: &'a str, file: &'a str, registry: &'r mut Registry) -> Self {
+    pub(super) fn new(text: &'a str, file: &'a str, registry: &'r mut Registry) -> Self {
         Parser {
             text,
             file,
@@ -189,7 +135,7 @@ impl<'a, 'r> Parser<'a, 'r> {
 
     fn err(&self, at: usize, what: impl Into<String>) -> Error {
         let (line, col) = line_col(self.text.as_bytes(), at);
-        Error::Parse { file: self.file.to_string(), line, col, what: what.into() }
+        Error::parse(self.file, line, col, what)
     }
 
     fn offset_of(&self, s: &str) -> Option<usize> {
@@ -198,7 +144,7 @@ impl<'a, 'r> Parser<'a, 'r> {
         (p >= base && p + s.len() <= base + self.text.len()).then(|| p - base)
     }
 
-    fn run(mut self) -> Result<BsdfFile, Error> {
+    pub(super) fn run(mut self) -> Result<BsdfFile, Error> {
         let mut reader = quick_xml::Reader::from_str(self.text);
         reader.config_mut().check_end_names = true;
         let mut saw_root = false;
@@ -229,48 +175,51 @@ impl<'a, 'r> Parser<'a, 'r> {
                     self.end(tag, start)?;
                 }
                 Event::Text(t) => {
-                    let s: &'a str = match t.into_inner() {
-                        std::borrow::Cow::Borrowed(s) => s,
-                        std::borrow::Cow::Owned(s) => {
-                            return Err(self.err(at, format!("unexpected text form '{s}'")));
-                        }
-                    };
+                    let s = self.borrowed(t.into_inner(), at, "text")?;
                     self.text_event(s, at)?;
                 }
                 Event::CData(t) => {
-                    let s: &'a str = match t.into_inner() {
-                        std::borrow::Cow::Borrowed(s) => s,
-                        std::borrow::Cow::Owned(s) => {
-                            return Err(self.err(at, format!("unexpected CDATA form '{s}'")));
-                        }
-                    };
+                    let s = self.borrowed(t.into_inner(), at, "CDATA")?;
                     self.text_event(s, at)?;
                 }
-                Event::GeneralRef(r) => {
-                    let c = match r.resolve_char_ref() {
-                        Ok(Some(c)) => Some(c),
-                        Ok(None) => match r.as_ref() {
-                            "amp" => Some('&'),
-                            "lt" => Some('<'),
-                            "gt" => Some('>'),
-                            "quot" => Some('"'),
-                            "apos" => Some('\''),
-                            _ => None,
-                        },
-                        Err(_) => None,
-                    };
-                    let Some(c) = c else {
-                        return Err(self.err(at, format!("unknown entity reference '&{};'", r.as_ref())));
-                    };
-                    if self.top() == Some(Tag::ScatteringData) {
-                        return Err(self.err(at, "entity reference inside ScatteringData: expected numbers"));
-                    }
-                    self.buf.push(c);
-                }
+                Event::GeneralRef(r) => self.entity(r.as_ref(), r.resolve_char_ref().ok().flatten(), at)?,
                 Event::Eof => break,
                 _ => {}
             }
         }
+        self.finish(saw_root)
+    }
+
+    /// Text borrowed from the input (so that its offset, hence line and column, is known).
+    fn borrowed(&self, t: std::borrow::Cow<'a, str>, at: usize, what: &str) -> Result<&'a str, Error> {
+        match t {
+            std::borrow::Cow::Borrowed(s) => Ok(s),
+            std::borrow::Cow::Owned(s) => Err(self.err(at, format!("unexpected {what} form '{s}'"))),
+        }
+    }
+
+    /// An entity reference: a character reference or one of XML's five named entities.
+    fn entity(&mut self, name: &str, char_ref: Option<char>, at: usize) -> Result<(), Error> {
+        let c = char_ref.or(match name {
+            "amp" => Some('&'),
+            "lt" => Some('<'),
+            "gt" => Some('>'),
+            "quot" => Some('"'),
+            "apos" => Some('\''),
+            _ => None,
+        });
+        let Some(c) = c else {
+            return Err(self.err(at, format!("unknown entity reference '&{name};'")));
+        };
+        if self.top() == Some(Tag::ScatteringData) {
+            return Err(self.err(at, "entity reference inside ScatteringData: expected numbers"));
+        }
+        self.buf.push(c);
+        Ok(())
+    }
+
+    /// The checks at the end of the input: every element closed, BSDF data found.
+    fn finish(self, saw_root: bool) -> Result<BsdfFile, Error> {
         if let Some(&(_, start)) = self.stack.last() {
             let name = self.element_name_at(start);
             return Err(self.err(self.text.len(), format!("file ends inside <{name}> (opened at {})", self.pos(start))));
@@ -279,16 +228,10 @@ impl<'a, 'r> Parser<'a, 'r> {
             return Err(self.err(self.text.len(), "no XML element found (empty or not an XML file)"));
         }
         if self.layout.is_none() {
-            return Err(Error::Invalid {
-                file: self.file.into(),
-                what: "missing IncidentDataStructure: no BSDF data in this file (a template?)".into(),
-            });
+            return Err(Error::invalid(self.file, "missing IncidentDataStructure: no BSDF data in this file (a template?)"));
         }
         if self.components.is_empty() {
-            return Err(Error::Invalid {
-                file: self.file.into(),
-                what: "no WavelengthDataBlock with Visible, CIE-X or CIE-Z data".into(),
-            });
+            return Err(Error::invalid(self.file, "no WavelengthDataBlock with Visible, CIE-X or CIE-Z data"));
         }
         Ok(BsdfFile { material: self.material, components: self.components })
     }
@@ -438,57 +381,84 @@ impl<'a, 'r> Parser<'a, 'r> {
     /// Called with the element already off the stack: `top()` is its parent.
     fn end(&mut self, tag: Tag, at: usize) -> Result<(), Error> {
         let parent = self.top();
-        let in_material = parent == Some(Tag::Material);
         match tag {
-            Tag::Name if in_material => self.material.name = self.take_text(),
-            Tag::Manufacturer if in_material => self.material.manufacturer = self.take_text(),
-            Tag::DeviceType if in_material => self.material.device_type = self.take_text(),
-            Tag::Thickness | Tag::Width | Tag::Height if in_material => {
-                let t = self.take_text();
+            Tag::Name | Tag::Manufacturer | Tag::DeviceType | Tag::Thickness | Tag::Width | Tag::Height
+                if parent == Some(Tag::Material) =>
+            {
+                self.end_material_field(tag, at)
+            }
+            Tag::IncidentDataStructure => self.end_layout(at),
+            Tag::AngleBasisName | Tag::NPhis | Tag::LowerTheta | Tag::UpperTheta | Tag::AngleBasisBlock | Tag::AngleBasis => {
+                self.end_basis_part(tag, at, parent)
+            }
+            Tag::Wavelength
+            | Tag::WavelengthDataDirection
+            | Tag::ColumnAngleBasis
+            | Tag::RowAngleBasis
+            | Tag::WavelengthDataBlock
+            | Tag::WavelengthData => self.end_data_part(tag, at, parent),
+            _ => Ok(()),
+        }
+    }
+
+    /// Name, Manufacturer, DeviceType and the lengths (in metres) of the Material.
+    fn end_material_field(&mut self, tag: Tag, at: usize) -> Result<(), Error> {
+        let t = self.take_text();
+        match tag {
+            Tag::Name => self.material.name = t,
+            Tag::Manufacturer => self.material.manufacturer = t,
+            Tag::DeviceType => self.material.device_type = t,
+            _ => {
                 let unit = self.unit.take();
-                let v = if t.is_empty() {
-                    None
-                } else {
-                    let what = match tag {
-                        Tag::Thickness => "Thickness",
-                        Tag::Width => "Width",
-                        _ => "Height",
-                    };
-                    let v = self.number(&t, at, what)?;
-                    let scale = match &unit {
-                        None => 1.0,
-                        Some((u, uat)) => unit_scale(u).ok_or_else(|| {
-                            self.err(*uat, format!("unknown unit '{u}' (expected Meter, Centimeter, Millimeter, Foot or Inch)"))
-                        })?,
-                    };
-                    Some(v * scale)
-                };
+                let v = if t.is_empty() { None } else { Some(self.length(tag, &t, at, unit)?) };
                 match tag {
                     Tag::Thickness => self.material.thickness = v,
                     Tag::Width => self.material.width = v,
                     _ => self.material.height = v,
                 }
             }
-            Tag::IncidentDataStructure => {
-                let t = self.take_text();
-                self.layout = Some(match t.as_str() {
-                    "Columns" => Layout::Columns,
-                    "Rows" => Layout::Rows,
-                    s if s.starts_with("TensorTree") => {
-                        return Err(Error::Unsupported {
-                            file: self.file.into(),
-                            what: format!(
-                                "tensor-tree BSDF (IncidentDataStructure {s}): only matrix BSDFs (Columns/Rows) are supported"
-                            ),
-                        });
-                    }
-                    s => {
-                        return Err(
-                            self.err(at, format!("IncidentDataStructure '{s}': expected Columns or Rows (or TensorTree3/4)"))
-                        );
-                    }
-                });
+        }
+        Ok(())
+    }
+
+    /// A Thickness, Width or Height in metres, from its text and `unit` attribute.
+    fn length(&self, tag: Tag, t: &str, at: usize, unit: Option<(String, usize)>) -> Result<f64, Error> {
+        let what = match tag {
+            Tag::Thickness => "Thickness",
+            Tag::Width => "Width",
+            _ => "Height",
+        };
+        let v = self.number(t, at, what)?;
+        let scale = match &unit {
+            None => 1.0,
+            Some((u, uat)) => unit_scale(u).ok_or_else(|| {
+                self.err(*uat, format!("unknown unit '{u}' (expected Meter, Centimeter, Millimeter, Foot or Inch)"))
+            })?,
+        };
+        Ok(v * scale)
+    }
+
+    fn end_layout(&mut self, at: usize) -> Result<(), Error> {
+        let t = self.take_text();
+        self.layout = Some(match t.as_str() {
+            "Columns" => Layout::Columns,
+            "Rows" => Layout::Rows,
+            s if s.starts_with("TensorTree") => {
+                return Err(Error::unsupported(
+                    self.file,
+                    format!("tensor-tree BSDF (IncidentDataStructure {s}): only matrix BSDFs (Columns/Rows) are supported"),
+                ));
             }
+            s => {
+                return Err(self.err(at, format!("IncidentDataStructure '{s}': expected Columns or Rows (or TensorTree3/4)")));
+            }
+        });
+        Ok(())
+    }
+
+    /// The parts of an AngleBasis definition; the whole basis is checked at its end.
+    fn end_basis_part(&mut self, tag: Tag, at: usize, parent: Option<Tag>) -> Result<(), Error> {
+        match tag {
             Tag::AngleBasisName if parent == Some(Tag::AngleBasis) => {
                 let t = self.take_text();
                 if let Some(b) = self.basis.as_mut() {
@@ -524,6 +494,14 @@ impl<'a, 'r> Parser<'a, 'r> {
                 };
                 self.finish_basis(pb)?;
             }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// The parts of a WavelengthData; the whole block is checked at its end.
+    fn end_data_part(&mut self, tag: Tag, at: usize, parent: Option<Tag>) -> Result<(), Error> {
+        match tag {
             Tag::Wavelength if parent == Some(Tag::WavelengthData) => {
                 let t = self.take_text();
                 self.wavelength = Some(Wavelength::parse(&t));
@@ -687,209 +665,3 @@ fn unit_scale(u: &str) -> Option<f64> {
     })
 }
 
-/// 1-based line and column (in characters) of a byte offset.
-fn line_col(text: &[u8], at: usize) -> (usize, usize) {
-    let at = at.min(text.len());
-    let before = &text[..at];
-    let line = 1 + before.iter().filter(|&&c| c == b'\n').count();
-    let line_start = before.iter().rposition(|&c| c == b'\n').map_or(0, |p| p + 1);
-    let col = 1 + before[line_start..].iter().filter(|&&c| (c & 0xC0) != 0x80).count();
-    (line, col)
-}
-
-// ---------------------------------------------------------------------------------------
-// Writer
-
-fn check_writable(file: &BsdfFile, name: &str) -> Result<(), Error> {
-    let invalid = |what: String| Error::Invalid { file: name.to_string(), what };
-    if file.components.is_empty() {
-        return Err(invalid("nothing to write: no components".into()));
-    }
-    let mut seen: HashMap<&str, &Basis> = HashMap::new();
-    let builtin = Registry::klems_only();
-    for (k, c) in file.components.iter().enumerate() {
-        let m = &c.matrix;
-        if m.data.len() != m.ninc() * m.nout() {
-            return Err(invalid(format!(
-                "component {k} ({}): {} values for {} x {} patches",
-                c.direction.as_str(),
-                m.data.len(),
-                m.nout(),
-                m.ninc()
-            )));
-        }
-        if let Some(p) = m.data.iter().position(|v| !(*v as f32).is_finite()) {
-            return Err(invalid(format!(
-                "component {k} ({}): value {} at row {}, column {} is not a finite float",
-                c.direction.as_str(),
-                m.data[p],
-                p / m.ninc(),
-                p % m.ninc()
-            )));
-        }
-        if file.components[..k].iter().any(|o| o.direction == c.direction && o.wavelength == c.wavelength) {
-            return Err(invalid(format!("two components for {} / {}", c.direction.as_str(), c.wavelength.as_str())));
-        }
-        for b in [&m.cols, &m.rows] {
-            if let Some(known) = seen.get(b.name())
-                && !known.same_definition(b)
-            {
-                return Err(invalid(format!("two different bases named '{}':\n  {known}\n  {b}", b.name())));
-            }
-            if let Some(k) = builtin.get(b.name())
-                && !k.same_definition(b)
-            {
-                return Err(invalid(format!(
-                    "basis '{}' differs from Radiance's built-in one, which Radiance would use instead:\n  built in: {k}\n  this one: {b}",
-                    b.name()
-                )));
-            }
-            seen.insert(b.name(), b);
-        }
-    }
-    Ok(())
-}
-
-fn esc(s: &str) -> std::borrow::Cow<'_, str> {
-    quick_xml::escape::escape(s)
-}
-
-/// Shortest decimal that reads back as the same f32; exponent form outside [1e-4, 1e7)
-/// keeps tiny and huge values short.
-fn write_value(w: &mut dyn Write, v: f64) -> io::Result<()> {
-    let f = v as f32;
-    let a = f.abs();
-    if f == 0.0 {
-        w.write_all(b"0")
-    } else if (1e-4..1e7).contains(&a) {
-        write!(w, "{f}")
-    } else {
-        write!(w, "{f:e}")
-    }
-}
-
-fn fmt_length(v: f64) -> String {
-    format!("{v}")
-}
-
-fn is_builtin(name: &str) -> bool {
-    [KLEMS_FULL, KLEMS_HALF, KLEMS_QUARTER].contains(&name)
-}
-
-fn emit(w: &mut dyn Write, file: &BsdfFile, opts: &WriteOptions) -> io::Result<()> {
-    let m = &file.material;
-    writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#)?;
-    writeln!(
-        w,
-        r#"<WindowElement xmlns="http://windows.lbl.gov" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:schemaLocation="http://windows.lbl.gov/BSDF-v1.4.xsd">"#
-    )?;
-    writeln!(w, "<!-- Written by cfsrad {} -->", env!("CARGO_PKG_VERSION"))?;
-    writeln!(w, "<WindowElementType>System</WindowElementType>")?;
-    writeln!(w, "<FileType>BSDF</FileType>")?;
-    writeln!(w, "<Optical>\n<Layer>\n\t<Material>")?;
-    writeln!(w, "\t\t<Name>{}</Name>", esc(&m.name))?;
-    writeln!(w, "\t\t<Manufacturer>{}</Manufacturer>", esc(&m.manufacturer))?;
-    if let Some(t) = m.thickness {
-        writeln!(w, "\t\t<Thickness unit=\"Meter\">{}</Thickness>", fmt_length(t))?;
-    }
-    let dt = if m.device_type.is_empty() { "Other" } else { m.device_type.as_str() };
-    writeln!(w, "\t\t<DeviceType>{}</DeviceType>", esc(dt))?;
-    if let Some(v) = m.width {
-        writeln!(w, "\t\t<Width unit=\"Meter\">{}</Width>", fmt_length(v))?;
-    }
-    if let Some(v) = m.height {
-        writeln!(w, "\t\t<Height unit=\"Meter\">{}</Height>", fmt_length(v))?;
-    }
-    writeln!(w, "\t</Material>")?;
-    writeln!(w, "\t<DataDefinition>\n\t\t<IncidentDataStructure>Columns</IncidentDataStructure>")?;
-    let mut defined: Vec<&str> = Vec::new();
-    if !opts.legacy {
-        for c in &file.components {
-            for b in [&c.matrix.cols, &c.matrix.rows] {
-                if is_builtin(b.name()) || defined.contains(&b.name()) {
-                    continue;
-                }
-                defined.push(b.name());
-                write_basis(w, b)?;
-            }
-        }
-    }
-    writeln!(w, "\t</DataDefinition>")?;
-    for c in &file.components {
-        let (detector, sdt) = (
-            match c.wavelength {
-                Wavelength::Visible => "ASTM E308 1931 Y.dsp",
-                Wavelength::CieX => "ASTM E308 1931 X.dsp",
-                Wavelength::CieZ => "ASTM E308 1931 Z.dsp",
-            },
-            match c.direction {
-                Direction::TransmissionFront | Direction::TransmissionBack => "BTDF",
-                _ => "BRDF",
-            },
-        );
-        writeln!(w, "\t<WavelengthData>\n\t\t<LayerNumber>System</LayerNumber>")?;
-        writeln!(w, "\t\t<Wavelength unit=\"Integral\">{}</Wavelength>", c.wavelength.as_str())?;
-        writeln!(w, "\t\t<SourceSpectrum>CIE Illuminant D65 1nm.ssp</SourceSpectrum>")?;
-        writeln!(w, "\t\t<DetectorSpectrum>{detector}</DetectorSpectrum>")?;
-        writeln!(w, "\t\t<WavelengthDataBlock>")?;
-        writeln!(w, "\t\t\t<WavelengthDataDirection>{}</WavelengthDataDirection>", c.direction.as_str())?;
-        writeln!(w, "\t\t\t<ColumnAngleBasis>{}</ColumnAngleBasis>", esc(c.matrix.cols.name()))?;
-        writeln!(w, "\t\t\t<RowAngleBasis>{}</RowAngleBasis>", esc(c.matrix.rows.name()))?;
-        writeln!(w, "\t\t\t<ScatteringDataType>{sdt}</ScatteringDataType>")?;
-        writeln!(w, "\t\t\t<ScatteringData>")?;
-        let ninc = c.matrix.ninc();
-        for row in c.matrix.data.chunks(ninc.max(1)) {
-            for (i, &v) in row.iter().enumerate() {
-                if i > 0 {
-                    w.write_all(b" ")?;
-                }
-                write_value(w, v)?;
-            }
-            w.write_all(b"\n")?;
-        }
-        writeln!(w, "\t\t\t</ScatteringData>\n\t\t</WavelengthDataBlock>\n\t</WavelengthData>")?;
-    }
-    writeln!(w, "</Layer>\n</Optical>\n</WindowElement>")?;
-    Ok(())
-}
-
-fn write_basis(w: &mut dyn Write, b: &Basis) -> io::Result<()> {
-    writeln!(w, "\t\t<AngleBasis>\n\t\t\t<AngleBasisName>{}</AngleBasisName>", esc(b.name()))?;
-    for (k, band) in b.bands().iter().enumerate() {
-        let theta = if k == 0 { 0.0 } else { 0.5 * (band.tmin + band.tmax) };
-        writeln!(w, "\t\t\t<AngleBasisBlock>")?;
-        writeln!(w, "\t\t\t\t<Theta>{theta}</Theta>\n\t\t\t\t<nPhis>{}</nPhis>", band.nphis)?;
-        writeln!(
-            w,
-            "\t\t\t\t<ThetaBounds>\n\t\t\t\t\t<LowerTheta>{}</LowerTheta>\n\t\t\t\t\t<UpperTheta>{}</UpperTheta>\n\t\t\t\t</ThetaBounds>",
-            band.tmin, band.tmax
-        )?;
-        writeln!(w, "\t\t\t</AngleBasisBlock>")?;
-    }
-    writeln!(w, "\t\t</AngleBasis>")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn line_and_column() {
-        let t = "ab\ncdé\nf";
-        assert_eq!(line_col(t.as_bytes(), 0), (1, 1));
-        assert_eq!(line_col(t.as_bytes(), 3), (2, 1));
-        assert_eq!(line_col(t.as_bytes(), 7), (2, 4));
-        assert_eq!(line_col(t.as_bytes(), 8), (3, 1));
-    }
-
-    #[test]
-    fn value_repr_round_trips_as_f32() {
-        for v in [0.0, 1.0, 0.1, 1.0 / 3.0, 1e-30, 123456789.0, -2.5e-5, 3.4e38, 1.17e-38, 0.15915494309189535] {
-            let mut out = Vec::new();
-            write_value(&mut out, v).unwrap();
-            let s = String::from_utf8(out).unwrap();
-            assert_eq!(s.parse::<f32>().unwrap(), v as f32, "{v} -> {s}");
-            assert!(s.len() <= 14, "{s}");
-        }
-    }
-}
