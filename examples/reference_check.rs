@@ -31,7 +31,7 @@ fn main() -> anyhow::Result<()> {
     let mut prev: Option<Vec<f64>> = None;
     for h in hs {
         let t = std::time::Instant::now();
-        let sol = radiosity::solve(&room, &[em.clone()], h, 1e-3)?;
+        let sol = radiosity::solve(&room, std::slice::from_ref(&em), h, 1e-3)?;
         let e: Vec<f64> = pts.iter().map(|p| 179.0 * sol.irradiance(*p, [0.0, 0.0, 1.0])).collect();
         let mean = e.iter().sum::<f64>() / e.len() as f64;
         let b = sol.balance();

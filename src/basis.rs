@@ -294,7 +294,8 @@ fn arcs_touch(a0: f64, a1: f64, b0: f64, b1: f64) -> bool {
 /// (θ, φ) in degrees of a vector, φ in [0, 360); None for z ≤ 0 or a zero vector.
 pub fn vec_to_angles(v: [f64; 3]) -> Option<(f64, f64)> {
     let r = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if !(r > 0.0) || !r.is_finite() {
+    // NaN too.
+    if !r.is_finite() || r <= 0.0 {
         return None;
     }
     let z = v[2] / r;
@@ -459,7 +460,7 @@ mod tests {
         let e = r.register(Basis::new(KLEMS_FULL, &[(0.0, 1), (10.0, 4), (90.0, 0)]).unwrap()).unwrap_err();
         let msg = e.to_string();
         assert!(msg.contains("5 8") && msg.contains("10 4"), "{msg}");
-        assert!(r.register(Basis::new(KLEMS_QUARTER, &KLEMS[2].1).unwrap()).is_ok());
+        assert!(r.register(Basis::new(KLEMS_QUARTER, KLEMS[2].1).unwrap()).is_ok());
     }
 
     #[test]

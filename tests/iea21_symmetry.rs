@@ -141,10 +141,10 @@ fn isym2_3_4_sets_give_the_full_matrix() {
 fn centroid(m: &Matrix, i: usize) -> [f64; 3] {
     let w = m.rows.proj_solid_angles();
     let mut c = [0.0; 3];
-    for o in 0..m.nout() {
+    for (o, &wo) in w.iter().enumerate() {
         let v = m.rows.centre(o);
         for k in 0..3 {
-            c[k] += m.get(o, i) * w[o] * v[k];
+            c[k] += m.get(o, i) * wo * v[k];
         }
     }
     let n = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();

@@ -80,6 +80,7 @@ fn lambertian_window_matches_the_closed_form_view_factor() {
 }
 
 /// A matrix whose every entry is `f`, or a diagonal clear pane τ/Ω_proj(i), in Klems Full.
+#[allow(clippy::needless_range_loop)] // o and i are a row and a column of the matrix
 fn klems(diagonal: bool, tau: f64) -> Matrix {
     let k = basis::standard(KLEMS_FULL);
     let w = k.proj_solid_angles();
@@ -345,7 +346,7 @@ fn black_room_white_ceiling_one_bounce_is_mesh_converged() {
     let pts = g.points();
     let mut means = Vec::new();
     for h in [0.2, 0.1] {
-        let sol = radiosity::solve(&room, &[em.clone()], h, 1e-4).unwrap();
+        let sol = radiosity::solve(&room, std::slice::from_ref(&em), h, 1e-4).unwrap();
         // One bounce: the ceiling's radiosity is ρ times its direct light, cell by cell.
         for (b, e) in sol.radiosity[1].iter().zip(&sol.direct[1]) {
             assert!((b - 0.8 * e).abs() <= 1e-9 * e.abs().max(1e-12));

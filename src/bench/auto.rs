@@ -158,10 +158,10 @@ pub fn incoming_in(inc: &Incoming, cols: &Basis) -> Vec<f64> {
             e[j] += inc.sky[i] * w / omega[i];
         }
     }
-    if let Some((p, es)) = inc.sun {
-        if let Some(j) = cols.patch_of(p) {
-            e[j] += es;
-        }
+    if let Some((p, es)) = inc.sun
+        && let Some(j) = cols.patch_of(p)
+    {
+        e[j] += es;
     }
     e
 }
@@ -202,7 +202,8 @@ pub fn sampling_noise(epfl: &Matrix, inc: &Incoming, w: &Window, grid: &Grid, s:
     let g = direct_gains(epfl, w, grid);
     let fine = direct_illuminance(epfl, inc, w, grid);
     let m = super::metrics::mean(&fine);
-    if !(m > 0.0) {
+    // NaN too.
+    if m.is_nan() || m <= 0.0 {
         return 0.0;
     }
     let acc: f64 = g

@@ -56,7 +56,8 @@ pub fn rmse_rel(a: &[f64], r: &[f64]) -> f64 {
 /// finite where some r are near zero.
 pub fn rms_rel_to_mean(a: &[f64], r: &[f64]) -> f64 {
     let mr = mean(r);
-    if !(mr > 0.0) || a.is_empty() {
+    // NaN too.
+    if mr.is_nan() || mr <= 0.0 || a.is_empty() {
         return f64::NAN;
     }
     (a.iter().zip(r).map(|(a, r)| (a - r) * (a - r)).sum::<f64>() / a.len() as f64).sqrt() / mr

@@ -136,7 +136,10 @@ pub fn user_settings() -> Vec<(String, crate::radiance::options::RenderOptions)>
 
 /// Renders the scene with each method at each user setting and compares with the exact
 /// picture of `sol` (x × y pixels, the demo's view). Writes the PNGs in `out`.
-pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Option<u32>)], x: usize, out: &Path, known: Option<&(Picture, Vec<bool>)>) -> anyhow::Result<((Picture, Vec<bool>), Vec<PictureRow>)> {
+/// The exact picture and its mask of pixels that see the window.
+pub type Exact = (Picture, Vec<bool>);
+
+pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Option<u32>)], x: usize, out: &Path, known: Option<&Exact>) -> anyhow::Result<(Exact, Vec<PictureRow>)> {
     std::fs::create_dir_all(out)?;
     let view = crate::demo::view();
     let key = spec.key;
@@ -302,7 +305,7 @@ pub(super) fn html(s: &Study) -> String {
     for sp in &s.pictures {
         let _ = write!(h, "<h3>{} ({}×{}; exact picture {:.1} s)</h3>\n<p><img src=\"{}\" alt=\"exact picture\"></p>\n<table><tr><th>method</th><th>setting</th><th>time (s)</th><th>mean</th><th>RMS</th><th>error picture</th></tr>\n", sp.scene, sp.width, sp.height, sp.reference_wall_s, sp.reference_png);
         for r in &sp.rows {
-            let _ = write!(h, "<tr><td>{}</td><td>{}</td><td>{:.1}</td><td>{:+.1} %</td><td>{:.1} %</td><td><img src=\"pictures/{}\" width=\"200\"></td></tr>\n", r.method, r.setting, r.wall_s, 100.0 * r.picture_mean_rel_err, 100.0 * r.picture_rmse_rel, r.png);
+            let _ = writeln!(h, "<tr><td>{}</td><td>{}</td><td>{:.1}</td><td>{:+.1} %</td><td>{:.1} %</td><td><img src=\"pictures/{}\" width=\"200\"></td></tr>", r.method, r.setting, r.wall_s, 100.0 * r.picture_mean_rel_err, 100.0 * r.picture_rmse_rel, r.png);
         }
         h += "</table>\n<p>Time to a per-pixel RMS of ";
         let parts: Vec<String> = sp.ratios.iter().map(|r| match (r.seconds, r.ratio) {

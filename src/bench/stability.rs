@@ -32,12 +32,12 @@ pub fn synth_matrix(kind: Kind, params: &SynthParams, noise: Option<(u64, f64, f
         let data = synth::samples(kind, params, inc.theta1, inc.phi1)?;
         let mut t = format!("#theta_1: {}\n#phi_1: {}\n#Isym = 0\n", inc.theta1, inc.phi1);
         for (p2, t2, mut v) in data {
-            if let Some((_, rel, add)) = noise {
-                if t2 < 110.0 {
-                    let g1: f64 = gauss(&mut rng);
-                    let g2: f64 = gauss(&mut rng);
-                    v = v * (1.0 + rel * g1) + add * tau / std::f64::consts::PI * g2;
-                }
+            if let Some((_, rel, add)) = noise
+                && t2 < 110.0
+            {
+                let g1: f64 = gauss(&mut rng);
+                let g2: f64 = gauss(&mut rng);
+                v = v * (1.0 + rel * g1) + add * tau / std::f64::consts::PI * g2;
             }
             let _ = writeln!(t, "{p2}\t{t2}\t{v:e}");
         }
@@ -95,8 +95,8 @@ pub fn smear(suns: &[(f64, f64)]) -> anyhow::Result<Vec<SmearRow>> {
                 let Some(col) = m.cols.patch_of(prop) else { continue };
                 let mut c = [0.0; 3];
                 let (mut tot, mut s2, mut w5) = (0.0, 0.0, 0.0);
-                for o in 0..m.nout() {
-                    let fl = m.get(o, col).max(0.0) * omega[o];
+                for (o, &om) in omega.iter().enumerate().take(m.nout()) {
+                    let fl = m.get(o, col).max(0.0) * om;
                     if fl == 0.0 {
                         continue;
                     }
@@ -105,8 +105,8 @@ pub fn smear(suns: &[(f64, f64)]) -> anyhow::Result<Vec<SmearRow>> {
                         let d = m.rows.sample(o, ((k / 4) as f64 + 0.5) / 4.0, ((k % 4) as f64 + 0.5) / 4.0);
                         let a = angle(d, axis);
                         let f = fl / 16.0;
-                        for j in 0..3 {
-                            c[j] += f * d[j];
+                        for (cj, dj) in c.iter_mut().zip(d) {
+                            *cj += f * dj;
                         }
                         tot += f;
                         s2 += f * a * a;

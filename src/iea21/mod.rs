@@ -390,7 +390,7 @@ pub fn convert_matrix_text(
     opts: &ConvertOptions,
 ) -> Result<(BsdfFile, Report), Error> {
     let treg = basis::standard(basis::EPFL_TREGENZA);
-    let (coeffs, warnings, negatives) = read_coefficients(text, name, treg.len())?;
+    let Coefficients { coeffs, warnings, negatives } = read_coefficients(text, name, treg.len())?;
     let mut m = Matrix::zeros(treg.clone(), treg.clone());
     for (i, row) in coeffs.iter().enumerate() {
         for (j, c) in row.iter().enumerate() {
@@ -433,9 +433,15 @@ pub fn identity(opts: &ConvertOptions) -> Result<(BsdfFile, Report), Error> {
     matrix_report(m, &[1.0; 145], "identity", None, opts, material)
 }
 
-/// The lines of coefficients of [`convert_matrix_text`], `n` per line and `n` lines; the
+/// The lines of coefficients of [`convert_matrix_text`] (`n` per line and `n` lines), the
 /// warnings for negative values and their count.
-fn read_coefficients(text: &str, name: &str, n: usize) -> Result<(Vec<Vec<f64>>, Vec<Warning>, usize), Error> {
+struct Coefficients {
+    coeffs: Vec<Vec<f64>>,
+    warnings: Vec<Warning>,
+    negatives: usize,
+}
+
+fn read_coefficients(text: &str, name: &str, n: usize) -> Result<Coefficients, Error> {
     let mut coeffs: Vec<Vec<f64>> = Vec::with_capacity(n);
     let mut last_line = 0;
     let mut warnings = Vec::new();
@@ -489,7 +495,7 @@ fn read_coefficients(text: &str, name: &str, n: usize) -> Result<(Vec<Vec<f64>>,
             what: format!("expected {n} lines of coefficients, found {}", coeffs.len()),
         });
     }
-    Ok((coeffs, warnings, negatives))
+    Ok(Coefficients { coeffs, warnings, negatives })
 }
 
 fn matrix_report(

@@ -159,7 +159,8 @@ pub fn samples(
     };
     let normalise = |g: Vec<f64>, total: f64| -> Result<Vec<f64>, Error> {
         let sum: f64 = g.iter().zip(&grid).map(|(v, &(_, t2))| v * omega(t2)).sum();
-        if !(sum > 0.0) {
+        // NaN too.
+        if sum.is_nan() || sum <= 0.0 {
             return Err(Error::Inconsistent {
                 what: format!(
                     "the lobe at (θ1 = {theta1}°, φ1 = {phi1}°) misses every grid cell; use a wider --sigma"

@@ -129,7 +129,8 @@ pub fn ramp(t: f64) -> [u8; 3] {
 
 /// A round number ≥ v (1, 2, 2.5, 5 × 10^n).
 pub fn nice_ceil(v: f64) -> f64 {
-    if !(v > 0.0) || !v.is_finite() {
+    // NaN too.
+    if !v.is_finite() || v <= 0.0 {
         return 1.0;
     }
     let p = 10f64.powf(v.log10().floor());

@@ -17,123 +17,12 @@ impl Picture {
 
     /// Parses a Radiance picture held in memory; `source_name` names it in errors.
     pub fn from_bytes(bytes: &[u8], source_name: &str) -> Result<Picture, Error> {
-        let herr = |line: usize, what: String| Error::Header {
-            source_name: source_name.to_string(),
-            line,
-            what,
-        };
-        let mut pos = 0usize;
-        let mut line_no = 0usize;
-        let next_line = |pos: &mut usize| -> Option<String> {
-            if *pos >= bytes.len() {
-                return None;
-            }
-            let end = bytes[*pos..]
-                .iter()
-                .position(|&b| b == b'\n')
-                .map(|i| *pos + i);
-            let end = end?;
-            let s = String::from_utf8_lossy(&bytes[*pos..end]).into_owned();
-            *pos = end + 1;
-            Some(s)
-        };
-        let first = next_line(&mut pos)
-            .ok_or_else(|| herr(1, "not a Radiance picture (empty or no header)".into()))?;
-        line_no += 1;
-        if !first.starts_with("#?") {
-            return Err(herr(
-                1,
-                format!(
-                    "not a Radiance picture: expected `#?RADIANCE`, found {:?}",
-                    truncate(&first)
-                ),
-            ));
-        }
-        let mut exposure = [1.0f64; 3];
-        let mut views: Vec<String> = Vec::new();
-        loop {
-            let line = next_line(&mut pos).ok_or_else(|| {
-                herr(
-                    line_no + 1,
-                    "header does not end (no empty line before the resolution)".into(),
-                )
-            })?;
-            line_no += 1;
-            let t = line.trim_end_matches('\r');
-            if t.is_empty() {
-                break;
-            }
-            if let Some(v) = t.strip_prefix("FORMAT=") {
-                let v = v.trim();
-                if v == "32-bit_rle_xyze" {
-                    return Err(herr(
-                        line_no,
-                        "XYZE pictures are not supported (expected FORMAT=32-bit_rle_rgbe)".into(),
-                    ));
-                }
-                if v != "32-bit_rle_rgbe" {
-                    return Err(herr(
-                        line_no,
-                        format!("unknown FORMAT {v:?} (expected 32-bit_rle_rgbe)"),
-                    ));
-                }
-            } else if let Some(v) = t.strip_prefix("EXPOSURE=") {
-                let e: f64 = v.trim().parse().map_err(|_| {
-                    herr(line_no, format!("EXPOSURE is not a number: {:?}", v.trim()))
-                })?;
-                if !(e > 0.0 && e.is_finite()) {
-                    return Err(herr(
-                        line_no,
-                        format!("EXPOSURE must be positive, found {e}"),
-                    ));
-                }
-                exposure.iter_mut().for_each(|x| *x *= e);
-            } else if let Some(v) = t.strip_prefix("COLORCORR=") {
-                let c: Vec<f64> = v
-                    .split_whitespace()
-                    .filter_map(|s| s.parse().ok())
-                    .collect();
-                if c.len() != 3 || c.iter().any(|x| !(*x > 0.0)) {
-                    return Err(herr(
-                        line_no,
-                        format!(
-                            "COLORCORR needs three positive numbers, found {:?}",
-                            v.trim()
-                        ),
-                    ));
-                }
-                for k in 0..3 {
-                    exposure[k] *= c[k];
-                }
-            } else if let Some(v) = t.strip_prefix("VIEW=") {
-                views.push(v.trim().to_string());
-            }
-        }
-        let res = next_line(&mut pos).ok_or_else(|| {
-            herr(
-                line_no + 1,
-                "missing resolution line (e.g. `-Y 480 +X 640`)".into(),
-            )
-        })?;
-        line_no += 1;
-        let orient = Orientation::parse(res.trim()).ok_or_else(|| {
-            herr(
-                line_no,
-                format!(
-                    "bad resolution line {:?} (expected e.g. `-Y 480 +X 640`)",
-                    truncate(&res)
-                ),
-            )
-        })?;
+        let mut lines = HeaderLines { bytes, pos: 0, line_no: 0, source_name };
+        let header = lines.header()?;
+        let orient = lines.resolution()?;
         let (nscan, scanlen) = (orient.nscan, orient.scanlen);
-        if nscan == 0 || scanlen == 0 || nscan.checked_mul(scanlen).is_none_or(|n| n > 1 << 26) {
-            return Err(herr(
-                line_no,
-                format!("unreasonable resolution {nscan} x {scanlen}"),
-            ));
-        }
         let mut rgbe = vec![[0u8; 4]; nscan * scanlen];
-        let mut r = Reader { bytes, pos };
+        let mut r = Reader { bytes, pos: lines.pos };
         for s in 0..nscan {
             let line = &mut rgbe[s * scanlen..(s + 1) * scanlen];
             read_scanline(&mut r, line).map_err(|what| Error::Data {
@@ -144,6 +33,7 @@ impl Picture {
             })?;
         }
         let (width, height) = orient.display_size();
+        let exposure = header.exposure;
         let mut data = vec![[0.0f32; 3]; width * height];
         for s in 0..nscan {
             for i in 0..scanlen {
@@ -156,10 +46,10 @@ impl Picture {
                 ];
             }
         }
-        let view = if views.is_empty() {
+        let view = if header.views.is_empty() {
             None
         } else {
-            Some(views.join(" "))
+            Some(header.views.join(" "))
         };
         Ok(Picture {
             width,
@@ -196,6 +86,156 @@ impl Picture {
 
 fn truncate(s: &str) -> String {
     s.chars().take(60).collect()
+}
+
+/// What the header says that changes the pixels or travels with them.
+struct Header {
+    /// EXPOSURE times COLORCORR, per channel: stored values are the radiance times this.
+    exposure: [f64; 3],
+    views: Vec<String>,
+}
+
+/// The text lines before the pixels: the header and the resolution line.
+struct HeaderLines<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+    line_no: usize,
+    source_name: &'a str,
+}
+
+impl HeaderLines<'_> {
+    fn err(&self, line: usize, what: String) -> Error {
+        Error::Header {
+            source_name: self.source_name.to_string(),
+            line,
+            what,
+        }
+    }
+
+    /// The next line (without its newline), or `None` at the end of the bytes.
+    fn next_line(&mut self) -> Option<String> {
+        if self.pos >= self.bytes.len() {
+            return None;
+        }
+        let end = self.bytes[self.pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map(|i| self.pos + i)?;
+        let s = String::from_utf8_lossy(&self.bytes[self.pos..end]).into_owned();
+        self.pos = end + 1;
+        self.line_no += 1;
+        Some(s)
+    }
+
+    /// `#?RADIANCE`, then variables up to the empty line.
+    fn header(&mut self) -> Result<Header, Error> {
+        let first = self
+            .next_line()
+            .ok_or_else(|| self.err(1, "not a Radiance picture (empty or no header)".into()))?;
+        if !first.starts_with("#?") {
+            return Err(self.err(
+                1,
+                format!(
+                    "not a Radiance picture: expected `#?RADIANCE`, found {:?}",
+                    truncate(&first)
+                ),
+            ));
+        }
+        let mut header = Header { exposure: [1.0f64; 3], views: Vec::new() };
+        loop {
+            let line = self.next_line().ok_or_else(|| {
+                self.err(
+                    self.line_no + 1,
+                    "header does not end (no empty line before the resolution)".into(),
+                )
+            })?;
+            let t = line.trim_end_matches('\r');
+            if t.is_empty() {
+                return Ok(header);
+            }
+            self.variable(t, &mut header)?;
+        }
+    }
+
+    /// One header line: FORMAT is checked, EXPOSURE and COLORCORR multiply, VIEW is kept.
+    fn variable(&self, t: &str, header: &mut Header) -> Result<(), Error> {
+        let line_no = self.line_no;
+        if let Some(v) = t.strip_prefix("FORMAT=") {
+            let v = v.trim();
+            if v == "32-bit_rle_xyze" {
+                return Err(self.err(
+                    line_no,
+                    "XYZE pictures are not supported (expected FORMAT=32-bit_rle_rgbe)".into(),
+                ));
+            }
+            if v != "32-bit_rle_rgbe" {
+                return Err(self.err(
+                    line_no,
+                    format!("unknown FORMAT {v:?} (expected 32-bit_rle_rgbe)"),
+                ));
+            }
+        } else if let Some(v) = t.strip_prefix("EXPOSURE=") {
+            let e: f64 = v.trim().parse().map_err(|_| {
+                self.err(line_no, format!("EXPOSURE is not a number: {:?}", v.trim()))
+            })?;
+            if !(e.is_finite() && e > 0.0) {
+                return Err(self.err(
+                    line_no,
+                    format!("EXPOSURE must be positive, found {e}"),
+                ));
+            }
+            header.exposure.iter_mut().for_each(|x| *x *= e);
+        } else if let Some(v) = t.strip_prefix("COLORCORR=") {
+            let c: Vec<f64> = v
+                .split_whitespace()
+                .filter_map(|s| s.parse().ok())
+                .collect();
+            // `x > 0.0` is false for NaN too, which must be refused as well.
+            if c.len() != 3 || c.iter().any(|x| x.is_nan() || *x <= 0.0) {
+                return Err(self.err(
+                    line_no,
+                    format!(
+                        "COLORCORR needs three positive numbers, found {:?}",
+                        v.trim()
+                    ),
+                ));
+            }
+            for (x, k) in header.exposure.iter_mut().zip(&c) {
+                *x *= k;
+            }
+        } else if let Some(v) = t.strip_prefix("VIEW=") {
+            header.views.push(v.trim().to_string());
+        }
+        Ok(())
+    }
+
+    /// The resolution line, e.g. `-Y 480 +X 640`, of a reasonable size.
+    fn resolution(&mut self) -> Result<Orientation, Error> {
+        let res = self.next_line().ok_or_else(|| {
+            self.err(
+                self.line_no + 1,
+                "missing resolution line (e.g. `-Y 480 +X 640`)".into(),
+            )
+        })?;
+        let line_no = self.line_no;
+        let orient = Orientation::parse(res.trim()).ok_or_else(|| {
+            self.err(
+                line_no,
+                format!(
+                    "bad resolution line {:?} (expected e.g. `-Y 480 +X 640`)",
+                    truncate(&res)
+                ),
+            )
+        })?;
+        let (nscan, scanlen) = (orient.nscan, orient.scanlen);
+        if nscan == 0 || scanlen == 0 || nscan.checked_mul(scanlen).is_none_or(|n| n > 1 << 26) {
+            return Err(self.err(
+                line_no,
+                format!("unreasonable resolution {nscan} x {scanlen}"),
+            ));
+        }
+        Ok(orient)
+    }
 }
 
 /// The layout of the scanlines: `-Y N +X M` is the standard (rows top first, left to right).
@@ -381,7 +421,8 @@ fn rgbe_to_rgb(q: [u8; 4]) -> [f32; 3] {
 
 fn rgb_to_rgbe(c: [f32; 3]) -> [u8; 4] {
     let m = c[0].max(c[1]).max(c[2]) as f64;
-    if !(m > 1e-32) || !m.is_finite() {
+    // NaN and infinities are written as black.
+    if !m.is_finite() || m <= 1e-32 {
         return [0; 4];
     }
     // m = frac × 2^e with frac in [0.5, 1)

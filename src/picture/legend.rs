@@ -117,66 +117,81 @@ pub(super) fn with_legend(
             buf[o..o + 3].copy_from_slice(&p);
         }
     }
-    let draw_err = |e: String| Error::Invalid(format!("drawing the legend: {e}"));
     {
         let root = BitMapBackend::with_buffer(&mut buf, (total_w, total_h)).into_drawing_area();
-        let font_s = ("cfsrad-sans", 12).into_font().color(&BLACK);
-        let title_s = ("cfsrad-sans", 13).into_font().color(&BLACK);
-        let x0 = (w + 10) as i32;
-        let bar_top = 40i32;
-        let bar_bot = (h.max(220) as i32) - 14;
-        let bar_w = 22i32;
-        if !fc.title.is_empty() && !(long_title && caption == Some(fc.title.as_str())) {
-            root.draw(&Text::new(fc.title.clone(), (x0, 6), title_s.clone()))
-                .map_err(|e| draw_err(e.to_string()))?;
-        }
-        let unit = if fc.decades > 0 {
-            format!("{} (log)", fc.unit.label())
-        } else {
-            fc.unit.label().to_string()
-        };
-        root.draw(&Text::new(unit, (x0, 22), font_s.clone()))
-            .map_err(|e| draw_err(e.to_string()))?;
-        let span = (bar_bot - bar_top).max(1);
-        for yy in bar_top..=bar_bot {
-            let t = (bar_bot - yy) as f64 / span as f64;
-            let c = ramp(t);
-            root.draw(&Rectangle::new(
-                [(x0, yy), (x0 + bar_w, yy + 1)],
-                RGBColor(c[0], c[1], c[2]).filled(),
-            ))
-            .map_err(|e| draw_err(e.to_string()))?;
-        }
-        root.draw(&Rectangle::new(
-            [(x0, bar_top), (x0 + bar_w, bar_bot + 1)],
-            BLACK.stroke_width(1),
-        ))
-        .map_err(|e| draw_err(e.to_string()))?;
-        for (t, v) in ticks(scale, fc.steps) {
-            let yy = bar_bot - (t * span as f64).round() as i32;
-            let txt = if t >= 1.0 - 1e-9 {
-                format!("≥{}", label(v))
-            } else {
-                label(v)
-            };
-            root.draw(&PathElement::new(
-                vec![(x0 + bar_w, yy), (x0 + bar_w + 4, yy)],
-                BLACK,
-            ))
-            .map_err(|e| draw_err(e.to_string()))?;
-            root.draw(&Text::new(txt, (x0 + bar_w + 7, yy - 6), font_s.clone()))
-                .map_err(|e| draw_err(e.to_string()))?;
-        }
-        if let Some(c) = caption {
-            root.draw(&Text::new(
-                c.to_string(),
-                (6, (h.max(220) + 5) as i32),
-                font_s.clone(),
-            ))
-            .map_err(|e| draw_err(e.to_string()))?;
-        }
-        root.present().map_err(|e| draw_err(e.to_string()))?;
+        let show_title = !fc.title.is_empty() && (!long_title || caption != Some(fc.title.as_str()));
+        draw_column(&root, scale, fc, caption, show_title, (w, h))?;
     }
     image::RgbImage::from_raw(total_w, total_h, buf)
         .ok_or_else(|| Error::Invalid("legend buffer size".into()))
+}
+
+/// The legend column right of a `w` × `h` picture: title, unit, colour bar, ticks; the
+/// caption under the picture.
+fn draw_column(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    scale: &Scale,
+    fc: &FalseColor,
+    caption: Option<&str>,
+    show_title: bool,
+    (w, h): (u32, u32),
+) -> Result<(), Error> {
+    let draw_err = |e: String| Error::Invalid(format!("drawing the legend: {e}"));
+    let font_s = ("cfsrad-sans", 12).into_font().color(&BLACK);
+    let title_s = ("cfsrad-sans", 13).into_font().color(&BLACK);
+    let x0 = (w + 10) as i32;
+    let bar_top = 40i32;
+    let bar_bot = (h.max(220) as i32) - 14;
+    let bar_w = 22i32;
+    if show_title {
+        root.draw(&Text::new(fc.title.clone(), (x0, 6), title_s.clone()))
+            .map_err(|e| draw_err(e.to_string()))?;
+    }
+    let unit = if fc.decades > 0 {
+        format!("{} (log)", fc.unit.label())
+    } else {
+        fc.unit.label().to_string()
+    };
+    root.draw(&Text::new(unit, (x0, 22), font_s.clone()))
+        .map_err(|e| draw_err(e.to_string()))?;
+    let span = (bar_bot - bar_top).max(1);
+    for yy in bar_top..=bar_bot {
+        let t = (bar_bot - yy) as f64 / span as f64;
+        let c = ramp(t);
+        root.draw(&Rectangle::new(
+            [(x0, yy), (x0 + bar_w, yy + 1)],
+            RGBColor(c[0], c[1], c[2]).filled(),
+        ))
+        .map_err(|e| draw_err(e.to_string()))?;
+    }
+    root.draw(&Rectangle::new(
+        [(x0, bar_top), (x0 + bar_w, bar_bot + 1)],
+        BLACK.stroke_width(1),
+    ))
+    .map_err(|e| draw_err(e.to_string()))?;
+    for (t, v) in ticks(scale, fc.steps) {
+        let yy = bar_bot - (t * span as f64).round() as i32;
+        let txt = if t >= 1.0 - 1e-9 {
+            format!("≥{}", label(v))
+        } else {
+            label(v)
+        };
+        root.draw(&PathElement::new(
+            vec![(x0 + bar_w, yy), (x0 + bar_w + 4, yy)],
+            BLACK,
+        ))
+        .map_err(|e| draw_err(e.to_string()))?;
+        root.draw(&Text::new(txt, (x0 + bar_w + 7, yy - 6), font_s.clone()))
+            .map_err(|e| draw_err(e.to_string()))?;
+    }
+    if let Some(c) = caption {
+        root.draw(&Text::new(
+            c.to_string(),
+            (6, (h.max(220) + 5) as i32),
+            font_s.clone(),
+        ))
+        .map_err(|e| draw_err(e.to_string()))?;
+    }
+    root.present().map_err(|e| draw_err(e.to_string()))?;
+    Ok(())
 }

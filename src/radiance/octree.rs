@@ -151,10 +151,10 @@ fn read_header(c: &mut Cursor, format: &str) -> Result<Vec<String>, Error> {
         if start == 0 && line.starts_with("#?") {
             continue;
         }
-        if let Some(f) = line.strip_prefix("FORMAT=") {
-            if f.trim() != format {
-                return Err(c.err(format!("its header says FORMAT={f}, not {format}")));
-            }
+        if let Some(f) = line.strip_prefix("FORMAT=")
+            && f.trim() != format
+        {
+            return Err(c.err(format!("its header says FORMAT={f}, not {format}")));
         }
         header.push(line);
     }

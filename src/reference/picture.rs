@@ -210,7 +210,7 @@ mod tests {
     #[test]
     fn black_room_is_the_window_picture() {
         let em = emitter();
-        let sol = solve(&room(0.0), &[em.clone()], 0.5, 1e-3).unwrap();
+        let sol = solve(&room(0.0), std::slice::from_ref(&em), 0.5, 1e-3).unwrap();
         let (x, y) = (40, 34);
         let got = sol.picture(&view(), x, y, 1).unwrap();
         let want = em.picture(&view(), x, y, 1).unwrap();

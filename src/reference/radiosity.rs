@@ -94,7 +94,8 @@ pub struct Balance {
 /// its average over the cell to about `tol_direct` (relative; 1e-3 conserves the windows' flux
 /// to 2e-5 in the office), the beam of plain glazing exactly (its footprint on the cell).
 pub fn solve(room: &BoxRoom, emitters: &[Emitter], h: f64, tol_direct: f64) -> Result<Solution, Error> {
-    if !(h > 0.0) || room.size.iter().any(|d| !(*d > 0.0)) {
+    // NaN too.
+    if h.is_nan() || h <= 0.0 || room.size.iter().any(|d| d.is_nan() || *d <= 0.0) {
         return Err(Error::Room(format!("cell size {h} and room size {:?} must be positive", room.size)));
     }
     for r in [room.ceiling, room.walls, room.floor] {
@@ -326,6 +327,7 @@ fn third(a: usize, b: usize) -> usize {
 }
 
 impl Tables {
+    #[allow(clippy::needless_range_loop)] // rf, sg are axes: they index n, cell and the table
     fn new(n: [usize; 3], cell: V3, size: V3) -> Tables {
         let mut par: [Vec<f64>; 3] = Default::default();
         for axis in 0..3 {
@@ -475,6 +477,7 @@ impl Solution {
     }
 
     /// Where the light went.
+    #[allow(clippy::needless_range_loop)] // k indexes four per-cell arrays and `covered`
     pub fn balance(&self) -> Balance {
         let (mut direct, mut absorbed, mut escaped) = (0.0, 0.0, 0.0);
         let h = Tables::new(self.n, self.cell, self.room.size).gather(&self.radiosity, self.n);
