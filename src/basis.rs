@@ -294,7 +294,6 @@ fn arcs_touch(a0: f64, a1: f64, b0: f64, b1: f64) -> bool {
 /// (θ, φ) in degrees of a vector, φ in [0, 360); None for z ≤ 0 or a zero vector.
 pub fn vec_to_angles(v: [f64; 3]) -> Option<(f64, f64)> {
     let r = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    // NaN too.
     if !r.is_finite() || r <= 0.0 {
         return None;
     }

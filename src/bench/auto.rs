@@ -202,7 +202,6 @@ pub fn sampling_noise(epfl: &Matrix, inc: &Incoming, w: &Window, grid: &Grid, s:
     let g = direct_gains(epfl, w, grid);
     let fine = direct_illuminance(epfl, inc, w, grid);
     let m = super::metrics::mean(&fine);
-    // NaN too.
     if m.is_nan() || m <= 0.0 {
         return 0.0;
     }

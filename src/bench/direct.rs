@@ -5,6 +5,7 @@
 use super::*;
 use crate::reference::{self as exact, Daylight, SunSpread};
 use crate::radiance::rtrace::{Ray, Rtrace};
+use rows::{Against, Measured};
 
 /// A sensor of the black room: where, facing where, which group.
 #[derive(Debug, Clone, Serialize)]
@@ -148,7 +149,6 @@ pub fn steps(cfg: &Config) -> usize {
 
 /// Runs the part: one [`SceneResult`] per sky.
 pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyhow::Result<Vec<SceneResult>> {
-    let engine = ctx.engine;
     let sensors = sensor_set(cfg.direct_grid);
     let mut out = Vec::new();
     for sky_key in &cfg.direct_skies {
@@ -156,112 +156,26 @@ pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyh
         let spec = spec(sky_key)?;
         let key = spec.key;
         pr.step(format!("{key}: exact reference"));
-        let ((values, change), rc) = metrics::measure(|| -> anyhow::Result<_> {
-            let light = daylight(engine, &spec.sky)?;
-            exact_lux(&spec, epfl, &light, &sensors, cfg.direct_quadrature())
-        })?;
-        let reference = Reference {
-            kind: "exact".into(),
-            method: "view-factor integral of the EPFL 145×1297 matrix's emission (src/reference)".into(),
-            ab: 0,
-            ad: 0,
-            runs: 1,
-            wall_s: rc.wall_s,
-            cpu_s: rc.cpu_s,
-            mean_lux: metrics::mean(&values),
-            noise_per_run: change,
-            noise_of_mean: change,
-            points: values.len(),
-            values: values.clone(),
-            mean_lum: None,
-            lum_noise_of_mean: None,
-        };
-        // The exact answer through each basis's own file: the basis's share of the error.
-        let mut through_basis: Vec<(OutputBasis, f64)> = Vec::new();
-        for &b in &cfg.direct_bases {
-            let m = exact::direct::front_matrix(ctx.xml(b)?)?;
-            let light = daylight(engine, &spec.sky)?;
-            let (v, _) = exact_lux(&spec, &m, &light, &sensors, cfg.direct_quadrature())?;
-            through_basis.push((b, metrics::rmse_rel(&v, &values)));
-        }
+        let (reference, through_basis) = exact_reference(ctx, cfg, &spec, epfl, &sensors)?;
         pr.done();
-        let sdir = ctx.work.join(key);
+        let against = Against {
+            scene: key,
+            kind: "exact",
+            values: &reference.values,
+            noise: reference.noise_of_mean,
+            mean_lum: None,
+            radiosity: None,
+        };
+        let sky = Sky { ctx, cfg, spec: &spec, sensors: &sensors, through_basis: &through_basis, against: &against, pr };
         let mut rows = Vec::new();
         for (method, settings) in methods(cfg) {
-            let mut shared: Option<methods::Prepared> = None;
-            for (k, st) in settings.iter().enumerate() {
-                pr.step(format!("{key}: {} {}", method.key(), st.label()));
-                let dir = sdir.join(format!("{}_{k}", method.key()));
-                let prep = match (&method, &shared) {
-                    (Method::BsdfMaterial, Some(p)) => methods::Prepared { built: p.built.clone(), cost: p.cost, ab: p.ab },
-                    _ => methods::prepare(ctx, &spec, &method, st.samples, &dir)?,
-                };
-                // The BSDF material needs two bounces (sensor → pane → sky glow); the
-                // light-source outputs none: rtrace's defaults otherwise (-ds 0.2 -dj 0).
-                let ab = if matches!(method, Method::BsdfMaterial) { 2 } else { 0 };
-                let mut o = methods::grid_options(ab, st.ad.max(1));
-                o.ds = cfg.grid_ds.or(o.ds);
-                let (e, gc) = metrics::measure(|| sensor_lux(engine, &prep.built, &sensors, &o, 2))?;
-                let total = prep.cost + gc;
-                rows.push(Row {
-                    scene: key.into(),
-                    method: method.key(),
-                    label: method.label(),
-                    setting: st.label(),
-                    basis: Some(match &method {
-                        Method::Mkillum { basis, .. } => methods::basis_key(*basis).to_string(),
-                        _ => "epfl".to_string(),
-                    }),
-                    samples: st.samples,
-                    ab,
-                    ad: st.ad,
-                    interp: false,
-                    output: method.output().map(str::to_string),
-                    prepare_wall_s: prep.cost.wall_s,
-                    prepare_cpu_s: prep.cost.cpu_s,
-                    grid_wall_s: gc.wall_s,
-                    grid_cpu_s: gc.cpu_s,
-                    wall_s: total.wall_s,
-                    cpu_s: total.cpu_s,
-                    rmse_rel: metrics::rmse_rel(&e, &values),
-                    mean_rel_err: metrics::mean_rel_err(&e, &values),
-                    mean_lux: metrics::mean(&e),
-                    render_wall_s: None,
-                    render_cpu_s: None,
-                    mean_lum: None,
-                    mean_lum_rel_err: None,
-                    pareto: false,
-                    auto_target: None,
-                    note: scene_run::mkillum_warnings(&prep.built),
-                    reference: "exact".into(),
-                    reference_noise: change,
-                    block: method.block().map(str::to_string),
-                    rmse_rel_radiosity: None,
-                    mean_rel_err_radiosity: None,
-                    basis_error: Some(match &method {
-                        Method::Mkillum { basis, .. } => through_basis.iter().find(|x| x.0 == *basis).map_or(f64::NAN, |x| x.1),
-                        // the EPFL file itself
-                        _ => 0.0,
-                    }),
-                });
-                if matches!(method, Method::BsdfMaterial) && shared.is_none() {
-                    shared = Some(prep);
-                } else if !matches!(method, Method::BsdfMaterial) {
-                    let _ = std::fs::remove_dir_all(&dir);
-                }
-                pr.done();
-            }
+            method_rows(&sky, &method, &settings, &mut rows)?;
         }
-        let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.wall_s, r.rmse_rel)).collect();
-        for i in metrics::pareto_front(&pts) {
-            rows[i].pareto = true;
-        }
-        let ratios = scene_run::ratios(&rows);
-        let workaround_bias = rows.iter().filter(|r| r.method == "upstream-workaround").max_by(|a, b| a.wall_s.total_cmp(&b.wall_s)).map(|r| (r.mean_rel_err, r.rmse_rel));
+        let (ratios, workaround_bias) = rows::finish(&mut rows);
         out.push(SceneResult {
             key: key.into(),
             label: spec.label.clone(),
-            grid_points: values.len(),
+            grid_points: reference.values.len(),
             reference,
             rows,
             ratios,
@@ -273,4 +187,97 @@ pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyh
         });
     }
     Ok(out)
+}
+
+/// The exact answer at the sensors through the EPFL sample, and through each basis's own
+/// file its error against it (the basis's share of a method's error).
+fn exact_reference(ctx: &Ctx, cfg: &Config, spec: &SceneSpec, epfl: &Matrix, sensors: &[Sensor]) -> anyhow::Result<(Reference, Vec<(OutputBasis, f64)>)> {
+    let engine = ctx.engine;
+    let ((values, change), rc) = metrics::measure(|| -> anyhow::Result<_> {
+        let light = daylight(engine, &spec.sky)?;
+        exact_lux(spec, epfl, &light, sensors, cfg.direct_quadrature())
+    })?;
+    let mut through_basis: Vec<(OutputBasis, f64)> = Vec::new();
+    for &b in &cfg.direct_bases {
+        let m = exact::direct::front_matrix(ctx.xml(b)?)?;
+        let light = daylight(engine, &spec.sky)?;
+        let (v, _) = exact_lux(spec, &m, &light, sensors, cfg.direct_quadrature())?;
+        through_basis.push((b, metrics::rmse_rel(&v, &values)));
+    }
+    let reference = Reference {
+        kind: "exact".into(),
+        method: "view-factor integral of the EPFL 145×1297 matrix's emission (src/reference)".into(),
+        ab: 0,
+        ad: 0,
+        runs: 1,
+        wall_s: rc.wall_s,
+        cpu_s: rc.cpu_s,
+        mean_lux: metrics::mean(&values),
+        noise_per_run: change,
+        noise_of_mean: change,
+        points: values.len(),
+        values,
+        mean_lum: None,
+        lum_noise_of_mean: None,
+    };
+    Ok((reference, through_basis))
+}
+
+/// What the rows of one sky use.
+struct Sky<'a> {
+    ctx: &'a Ctx<'a>,
+    cfg: &'a Config,
+    spec: &'a SceneSpec,
+    sensors: &'a [Sensor],
+    /// Each basis's share of the error (see [`exact_reference`]).
+    through_basis: &'a [(OutputBasis, f64)],
+    against: &'a Against<'a>,
+    pr: &'a Progress,
+}
+
+/// The rows of one method, one per setting of its ladder.
+fn method_rows(sky: &Sky, method: &Method, settings: &[Setting], rows: &mut Vec<Row>) -> anyhow::Result<()> {
+    let (ctx, cfg, spec, sensors, pr) = (sky.ctx, sky.cfg, sky.spec, sky.sensors, sky.pr);
+    let key = spec.key;
+    let sdir = ctx.work.join(key);
+    let mut shared: Option<methods::Prepared> = None;
+    for (k, st) in settings.iter().enumerate() {
+        pr.step(format!("{key}: {} {}", method.key(), st.label()));
+        let dir = sdir.join(format!("{}_{k}", method.key()));
+        let prep = match (method, &shared) {
+            (Method::BsdfMaterial, Some(p)) => methods::Prepared { built: p.built.clone(), cost: p.cost, ab: p.ab },
+            _ => methods::prepare(ctx, spec, method, st.samples, &dir)?,
+        };
+        // The BSDF material needs two bounces (sensor → pane → sky glow); the
+        // light-source outputs none: rtrace's defaults otherwise (-ds 0.2 -dj 0).
+        let ab = if matches!(method, Method::BsdfMaterial) { 2 } else { 0 };
+        let mut o = methods::grid_options(ab, st.ad.max(1));
+        o.ds = cfg.grid_ds.or(o.ds);
+        let (e, gc) = metrics::measure(|| sensor_lux(ctx.engine, &prep.built, sensors, &o, 2))?;
+        let basis_error = match method {
+            Method::Mkillum { basis, .. } => sky.through_basis.iter().find(|x| x.0 == *basis).map_or(f64::NAN, |x| x.1),
+            // the EPFL file itself
+            _ => 0.0,
+        };
+        let m = Measured {
+            method,
+            setting: st,
+            prep: &prep,
+            ab,
+            grid_cost: gc,
+            extra: Cost::default(),
+            values: &e,
+            render: None,
+            auto_target: None,
+            basis_error: Some(basis_error),
+        };
+        rows.push(rows::row(&m, sky.against));
+        if matches!(method, Method::BsdfMaterial) && shared.is_none() {
+            shared = Some(prep);
+        } else if !matches!(method, Method::BsdfMaterial) {
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+        pr.done();
+    }
+    Ok(())
 }

@@ -56,7 +56,6 @@ pub fn rmse_rel(a: &[f64], r: &[f64]) -> f64 {
 /// finite where some r are near zero.
 pub fn rms_rel_to_mean(a: &[f64], r: &[f64]) -> f64 {
     let mr = mean(r);
-    // NaN too.
     if mr.is_nan() || mr <= 0.0 || a.is_empty() {
         return f64::NAN;
     }

@@ -74,12 +74,9 @@ fn series(sc: &SceneResult) -> Vec<(String, Vec<&Row>)> {
 const W: u32 = 900;
 const H: u32 = 600;
 
-fn draw_chart<DB: DrawingBackend>(sc: &SceneResult, root: DrawingArea<DB, Shift>) -> anyhow::Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing the chart: {x:?}");
-    root.fill(&WHITE).map_err(e)?;
+/// The chart's axes (time, error in %): every finite row, the 2 % and 5 % targets and the
+/// reference's noise, with a margin.
+fn chart_range(sc: &SceneResult) -> anyhow::Result<(f64, f64, f64, f64)> {
     let ok: Vec<&Row> = sc.rows.iter().filter(|r| r.wall_s > 0.0 && r.rmse_rel > 0.0 && r.rmse_rel.is_finite()).collect();
     if ok.is_empty() {
         return Err(anyhow!("no finite results to chart for {}", sc.key));
@@ -93,7 +90,13 @@ where
     }
     y0 = y0.min(100.0 * sc.reference.noise_of_mean).min(1.5);
     y1 = y1.max(6.0);
-    let (x0, x1, y0, y1) = (x0 / 1.6, x1 * 1.6, y0 / 1.4, y1 * 1.4);
+    Ok((x0 / 1.6, x1 * 1.6, y0 / 1.4, y1 * 1.4))
+}
+
+fn draw_chart<DB: DrawingBackend<ErrorType: 'static>>(sc: &SceneResult, root: DrawingArea<DB, Shift>) -> anyhow::Result<()> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing the chart: {x:?}");
+    root.fill(&WHITE).map_err(e)?;
+    let (x0, x1, y0, y1) = chart_range(sc)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("{}: error against time", sc.key), ("cfsrad-sans", 20))
         .margin(12)
@@ -269,126 +272,136 @@ pub fn html(s: &Study) -> String {
     h += "<p>Error: relative RMS over the work-plane sensors (0.8 m, 0.5 m from the walls) of (E − E<sub>ref</sub>)/E<sub>ref</sub>. Time: wall time of one run (scene build incl. mkillum + rtrace over the grid); CPU time (this process and every upstream program it ran, from <code>getrusage</code>) is in the table. ";
     let _ = writeln!(h, "The reference is the <code>BSDF</code> material at high settings, the mean of two runs with different random streams; half their difference is its noise (upstream rtrace has no seed option: the second run starts with a few extra rays). Ambient bounces: -ab {} for the mkillum scenes; where the CFS is the only opening the BSDF material gets one more (light through it needs a bounce to arrive at all); in the office most light comes through the lower glazing, which every method computes alike, so all get the same -ab.</p>", s.config.ab);
     for sc in &s.scenes {
-        let stem = if sc.key == "office" { "pareto".to_string() } else { format!("pareto_{}", sc.key) };
-        let _ = writeln!(h, "<h2>Scene: {}</h2>\n<p>{}</p>", esc(&sc.key), esc(&sc.label));
-        let r = &sc.reference;
-        if r.kind == "exact" {
-            let _ = writeln!(
-                h,
-                "<p>Reference: <b>exact</b>, no renderer: {} ({} sensors: work plane, facing the window 0.5–3 m, ceiling 0.05–1 m from the façade; {:.1} s): mean {:.0} lx; quadrature's last change {:.1e}. Every method computes from the file's <code>Transmission Front</code> block (the only one the samples have). mkillum and the workaround are rendered at rtrace's defaults (-ab 0, -ds 0.2, -dj 0); the BSDF material at -ab 2 (sensor → pane → sky).</p>",
-                esc(&r.method), r.points, r.wall_s, r.mean_lux, r.noise_of_mean
-            );
-        } else {
+        scene_html(&mut h, s, sc);
+    }
+    stability_html(&mut h, s);
+    h += &super::pictures::html(s);
+    h += "<h2>Not compared</h2>\n<p>The paper's earlier approach for sharp devices (a two-peak <code>prism2</code> approximation) is not in the chart: prism2 models two specular redirections with fixed fractions, and the Lumitop-like sample is 25–100 % diffuse with a 10° lobe; a prism2 fit would leave out most of its light, so any time it saved would be bought with an error the chart cannot show honestly.</p>\n";
+    h += "<p><small>Data: <a href=\"results.json\">results.json</a> (one row per method and setting), <a href=\"study.json\">study.json</a> (everything).</small></p>\n</body></html>\n";
+    h
+}
+
+/// A scene's section: its reference, chart, time ratios, auto's decisions, the table.
+fn scene_html(h: &mut String, s: &Study, sc: &SceneResult) {
+    let stem = if sc.key == "office" { "pareto".to_string() } else { format!("pareto_{}", sc.key) };
+    let _ = writeln!(h, "<h2>Scene: {}</h2>\n<p>{}</p>", esc(&sc.key), esc(&sc.label));
+    let r = &sc.reference;
+    if r.kind == "exact" {
         let _ = writeln!(
             h,
-            "<p>Reference: {} -ab {} -ad {} ({} runs, {} sensors, {:.1} s): mean {:.0} lx; <b>noise of the reference {}</b> (one run {}).{}</p>",
-            esc(&r.method), r.ab, r.ad, r.runs, r.points, r.wall_s, r.mean_lux, pct(r.noise_of_mean), pct(r.noise_per_run),
-            match (r.mean_lum, r.lum_noise_of_mean) {
-                (Some(m), Some(n)) => format!(" Reference picture: mean luminance {m:.1} cd/m²; two renders with different pixel jitter (-pj) differ by {} (the ambient cache's own error is not in that figure).", pct(n)),
-                _ => String::new(),
-            }
+            "<p>Reference: <b>exact</b>, no renderer: {} ({} sensors: work plane, facing the window 0.5–3 m, ceiling 0.05–1 m from the façade; {:.1} s): mean {:.0} lx; quadrature's last change {:.1e}. Every method computes from the file's <code>Transmission Front</code> block (the only one the samples have). mkillum and the workaround are rendered at rtrace's defaults (-ab 0, -ds 0.2, -dj 0); the BSDF material at -ab 2 (sensor → pane → sky).</p>",
+            esc(&r.method), r.points, r.wall_s, r.mean_lux, r.noise_of_mean
         );
+    } else {
+    let _ = writeln!(
+        h,
+        "<p>Reference: {} -ab {} -ad {} ({} runs, {} sensors, {:.1} s): mean {:.0} lx; <b>noise of the reference {}</b> (one run {}).{}</p>",
+        esc(&r.method), r.ab, r.ad, r.runs, r.points, r.wall_s, r.mean_lux, pct(r.noise_of_mean), pct(r.noise_per_run),
+        match (r.mean_lum, r.lum_noise_of_mean) {
+            (Some(m), Some(n)) => format!(" Reference picture: mean luminance {m:.1} cd/m²; two renders with different pixel jitter (-pj) differ by {} (the ambient cache's own error is not in that figure).", pct(n)),
+            _ => String::new(),
         }
-        let _ = writeln!(h, "<p><img src=\"{stem}.png\" alt=\"error against time, {}\"><br><a href=\"{stem}.svg\">{stem}.svg</a></p>", esc(&sc.key));
-        for (title, ratios) in [
-            ("Time to reach 5 % and 2 % error, as a ratio against the BSDF material of the same run", &sc.ratios),
-            ("The same against the radiosity reference (exact up to its mesh)", &sc.ratios_radiosity),
-        ] {
-            if ratios.is_empty() {
-                continue;
-            }
-            ratio_table(&mut h, title, ratios);
-        }
-        if let Some((b, e)) = sc.workaround_bias {
-            let _ = writeln!(h, "<p><b>Upstream workaround</b> (BSDF-material pane 5 mm outside a void surface, upstream mkillum d=145): at its most converged setting the mean work-plane illuminance is off by <b>{}</b> (RMS {}).</p>", pct(b), pct(e));
-        }
-        for d in &sc.auto {
-            let _ = writeln!(
-                h,
-                "<p><b>auto, target {:.0} %</b>: {} (s={}, -ad {}); predicted basis error {} (tried: {}), sampling noise {}, ambient noise {}; stated noise {}; CFS share of the light {:.2}; sun {}.<br><small>Rule: {}</small></p>",
-                100.0 * d.target,
-                match &d.basis { Some(b) => format!("basis <b>{b}</b>"), None => "CFS <b>left out</b>".into() },
-                d.samples, d.ad,
-                pct(d.predicted_basis_error),
-                d.basis_errors.iter().map(|(b, e)| format!("{b} {}", pct(*e))).collect::<Vec<_>>().join(", "),
-                pct(d.predicted_sampling_noise), pct(d.predicted_ambient_noise), pct(d.stated_noise), d.cfs_share,
-                if d.sun { "present" } else { "absent" },
-                esc(&d.rule)
-            );
-        }
-        h += "<table><tr><th class=\"l\">method</th><th class=\"l\">setting</th><th>-ab</th><th>prepare wall / cpu (s)</th><th>grid wall / cpu (s)</th><th>total wall / cpu (s)</th><th>RMS error</th><th>of it the basis's</th><th>mean error</th><th>picture: time (s)</th><th>mean luminance error</th></tr>\n";
-        for r in &sc.rows {
-            let class = if r.method == "auto" { " class=\"auto\"" } else if r.pareto { " class=\"front\"" } else { "" };
-            let _ = writeln!(
-                h,
-                "<tr{class}><td class=\"l\">{}{}</td><td class=\"l\">{}</td><td>{}</td><td>{:.2} / {:.2}</td><td>{:.2} / {:.2}</td><td>{:.2} / {:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                esc(&r.method), if r.pareto { " ◆" } else { "" }, esc(&r.setting), r.ab,
-                r.prepare_wall_s, r.prepare_cpu_s, r.grid_wall_s, r.grid_cpu_s, r.wall_s, r.cpu_s,
-                pct(r.rmse_rel), r.basis_error.map(pct).unwrap_or("–".into()), pct(r.mean_rel_err),
-                r.render_wall_s.map(|x| format!("{x:.2}")).unwrap_or("–".into()),
-                r.mean_lum_rel_err.map(pct).unwrap_or("–".into())
-            );
-        }
-        h += "</table>\n<p>◆ on the Pareto front (green); auto in red.</p>\n";
-        h += &repro(s, if sc.key.starts_with("direct-") { "direct" } else { &sc.key });
+    );
     }
-    h += "<h2>Stability: where methods fail</h2>\n";
+    let _ = writeln!(h, "<p><img src=\"{stem}.png\" alt=\"error against time, {}\"><br><a href=\"{stem}.svg\">{stem}.svg</a></p>", esc(&sc.key));
+    for (title, ratios) in [
+        ("Time to reach 5 % and 2 % error, as a ratio against the BSDF material of the same run", &sc.ratios),
+        ("The same against the radiosity reference (exact up to its mesh)", &sc.ratios_radiosity),
+    ] {
+        if ratios.is_empty() {
+            continue;
+        }
+        ratio_table(h, title, ratios);
+    }
+    if let Some((b, e)) = sc.workaround_bias {
+        let _ = writeln!(h, "<p><b>Upstream workaround</b> (BSDF-material pane 5 mm outside a void surface, upstream mkillum d=145): at its most converged setting the mean work-plane illuminance is off by <b>{}</b> (RMS {}).</p>", pct(b), pct(e));
+    }
+    for d in &sc.auto {
+        let _ = writeln!(
+            h,
+            "<p><b>auto, target {:.0} %</b>: {} (s={}, -ad {}); predicted basis error {} (tried: {}), sampling noise {}, ambient noise {}; stated noise {}; CFS share of the light {:.2}; sun {}.<br><small>Rule: {}</small></p>",
+            100.0 * d.target,
+            match &d.basis { Some(b) => format!("basis <b>{b}</b>"), None => "CFS <b>left out</b>".into() },
+            d.samples, d.ad,
+            pct(d.predicted_basis_error),
+            d.basis_errors.iter().map(|(b, e)| format!("{b} {}", pct(*e))).collect::<Vec<_>>().join(", "),
+            pct(d.predicted_sampling_noise), pct(d.predicted_ambient_noise), pct(d.stated_noise), d.cfs_share,
+            if d.sun { "present" } else { "absent" },
+            esc(&d.rule)
+        );
+    }
+    *h += "<table><tr><th class=\"l\">method</th><th class=\"l\">setting</th><th>-ab</th><th>prepare wall / cpu (s)</th><th>grid wall / cpu (s)</th><th>total wall / cpu (s)</th><th>RMS error</th><th>of it the basis's</th><th>mean error</th><th>picture: time (s)</th><th>mean luminance error</th></tr>\n";
+    for r in &sc.rows {
+        let class = if r.method == "auto" { " class=\"auto\"" } else if r.pareto { " class=\"front\"" } else { "" };
+        let _ = writeln!(
+            h,
+            "<tr{class}><td class=\"l\">{}{}</td><td class=\"l\">{}</td><td>{}</td><td>{:.2} / {:.2}</td><td>{:.2} / {:.2}</td><td>{:.2} / {:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(&r.method), if r.pareto { " ◆" } else { "" }, esc(&r.setting), r.ab,
+            r.prepare_wall_s, r.prepare_cpu_s, r.grid_wall_s, r.grid_cpu_s, r.wall_s, r.cpu_s,
+            pct(r.rmse_rel), r.basis_error.map(pct).unwrap_or("–".into()), pct(r.mean_rel_err),
+            r.render_wall_s.map(|x| format!("{x:.2}")).unwrap_or("–".into()),
+            r.mean_lum_rel_err.map(pct).unwrap_or("–".into())
+        );
+    }
+    *h += "</table>\n<p>◆ on the Pareto front (green); auto in red.</p>\n";
+    *h += &repro(s, if sc.key.starts_with("direct-") { "direct" } else { &sc.key });
+}
+
+/// The stability studies' sections.
+fn stability_html(h: &mut String, s: &Study) {
+    *h += "<h2>Stability: where methods fail</h2>\n";
     if !s.smear.is_empty() {
-        h += "<h3>A sharp sun through each basis</h3>\n<p>The matrix column of the sun's incident patch (patch-constant, as mkillum and the BSDF material use it), its emitted flux against the analytic lobe of the sample for the sun's exact direction.</p>\n";
-        h += "<table><tr><th class=\"l\">sample</th><th class=\"l\">basis</th><th>sun θ, φ</th><th>centroid off by</th><th>RMS spread</th><th>analytic</th><th>flux within 5°</th><th>analytic</th></tr>\n";
+        *h += "<h3>A sharp sun through each basis</h3>\n<p>The matrix column of the sun's incident patch (patch-constant, as mkillum and the BSDF material use it), its emitted flux against the analytic lobe of the sample for the sun's exact direction.</p>\n";
+        *h += "<table><tr><th class=\"l\">sample</th><th class=\"l\">basis</th><th>sun θ, φ</th><th>centroid off by</th><th>RMS spread</th><th>analytic</th><th>flux within 5°</th><th>analytic</th></tr>\n";
         for r in &s.smear {
             let _ = writeln!(h, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.0}°, {:.0}°</td><td>{:.2}°</td><td>{:.2}°</td><td>{:.2}°</td><td>{:.3}</td><td>{:.3}</td></tr>", esc(&r.sample), esc(&r.basis), r.sun_theta_deg, r.sun_phi_deg, r.centroid_offset_deg, r.rms_spread_deg, r.analytic_rms_deg, r.within_5deg, r.analytic_within_5deg);
         }
-        h += "</table>\n";
-        h += &repro(s, "smear");
+        *h += "</table>\n";
+        *h += &repro(s, "smear");
     }
     if !s.sweep.is_empty() {
         let _ = writeln!(h, "<h3>The sun crossing patch boundaries</h3>\n<p>The office under <code>gensky -ang {} AZ +s</code> (with sky and ground glows), azimuth in 0.5° steps across a Klems patch boundary. The window's own light: work-plane illuminance with the direct calculation only (rtrace -ab 0, deterministic) minus the same scene with the CFS left out; mkillum s=64 with -u- (its sky sampling repeats from step to step). Jump: the largest change of any sensor between consecutive steps, relative to the grid's peak.</p>", s.sweep_altitude_deg);
-        h += "<table><tr><th class=\"l\">method</th><th>steps</th><th>largest jump (of peak)</th><th>at azimuth</th><th>largest change of the mean</th><th>ceiling: largest jump</th><th>at azimuth</th><th>time (s)</th><th>steps without explicit sun</th></tr>\n";
+        *h += "<table><tr><th class=\"l\">method</th><th>steps</th><th>largest jump (of peak)</th><th>at azimuth</th><th>largest change of the mean</th><th>ceiling: largest jump</th><th>at azimuth</th><th>time (s)</th><th>steps without explicit sun</th></tr>\n";
         for w in &s.sweep {
             let _ = writeln!(h, "<tr><td class=\"l\">{}</td><td>{}</td><td>{:.3}</td><td>{:.2}°</td><td>{}</td><td>{:.3}</td><td>{:.2}°</td><td>{:.1}</td><td>{}</td></tr>", esc(&w.method), w.azimuths_deg.len(), w.max_jump_rel, w.at_deg, pct(w.max_mean_jump_rel), w.ceiling_max_jump_rel, w.ceiling_at_deg, w.seconds, w.steps_without_explicit_sun);
         }
-        h += "</table>\n<p><img src=\"sweep.png\" alt=\"sun sweep\"></p>\n";
-        h += &repro(s, "sweep");
+        *h += "</table>\n<p><img src=\"sweep.png\" alt=\"sun sweep\"></p>\n";
+        *h += &repro(s, "sweep");
     }
     if !s.grazing.is_empty() {
-        h += "<h3>Grazing exit angles</h3>\n<p>Lambertian window (synthetic, τ = 0.5; the data miss the band within 2.5° of grazing) under a uniform sky of radiance 1 without ground, black room; illuminance at sensors facing up, 1.2 m high, ever closer to the façade, from the window's output alone (-ab 0), divided by the analytic value for a Lambertian window with the data's own hemispherical transmittance.</p>\n<table><tr><th class=\"l\">method</th>";
+        *h += "<h3>Grazing exit angles</h3>\n<p>Lambertian window (synthetic, τ = 0.5; the data miss the band within 2.5° of grazing) under a uniform sky of radiance 1 without ground, black room; illuminance at sensors facing up, 1.2 m high, ever closer to the façade, from the window's output alone (-ab 0), divided by the analytic value for a Lambertian window with the data's own hemispherical transmittance.</p>\n<table><tr><th class=\"l\">method</th>";
         if let Some(g) = s.grazing.first() {
             for (y, ex) in g.y_m.iter().zip(&g.exit_deg) {
                 let _ = write!(h, "<th>y = {y} m (exit {ex:.0}°)</th>");
             }
         }
-        h += "</tr>\n";
+        *h += "</tr>\n";
         for g in &s.grazing {
             let _ = write!(h, "<tr><td class=\"l\">{}</td>", esc(&g.method));
             for r in &g.ratio {
                 let _ = write!(h, "<td>{r:.3}</td>");
             }
-            h += "</tr>\n";
+            *h += "</tr>\n";
         }
-        h += "</table>\n";
-        h += &repro(s, "grazing");
+        *h += "</table>\n";
+        *h += &repro(s, "grazing");
     }
     if !s.noise.is_empty() {
-        h += "<h3>Noisy near-grazing data</h3>\n<p>Lumitop-like data with 30 % multiplicative and 0.3 τ/π additive Gaussian noise on every sample more than 70° off the normal (negatives kept by the converter, then clamped to 0 as upstream and mkillum do).</p>\n<table><tr><th class=\"l\">basis</th><th>negative values</th><th>τ bias, clamped</th><th>τ bias, not clamped</th><th>change of the window's direct work-plane light (office)</th></tr>\n";
+        *h += "<h3>Noisy near-grazing data</h3>\n<p>Lumitop-like data with 30 % multiplicative and 0.3 τ/π additive Gaussian noise on every sample more than 70° off the normal (negatives kept by the converter, then clamped to 0 as upstream and mkillum do).</p>\n<table><tr><th class=\"l\">basis</th><th>negative values</th><th>τ bias, clamped</th><th>τ bias, not clamped</th><th>change of the window's direct work-plane light (office)</th></tr>\n";
         for n in &s.noise {
             let _ = writeln!(h, "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", esc(&n.basis), n.negatives, pct(n.tau_bias_clamped), pct(n.tau_bias_unclamped), pct(n.workplane_change));
         }
-        h += "</table>\n";
-        h += &repro(s, "noise");
+        *h += "</table>\n";
+        *h += &repro(s, "noise");
     }
     if !s.sky_sun.is_empty() {
-        h += "<h3>Sky only against sky with sun</h3>\n<p>auto's predictor: RMS difference of the window's direct illuminance (office, equinox noon) between a coarse basis and the EPFL 145 × 1297 matrix, relative to the mean, on the work plane and on the ceiling (sensors facing down), where redirected light lands.</p>\n<table><tr><th class=\"l\">sample</th><th class=\"l\">surface</th><th class=\"l\">basis</th><th>sky only</th><th>sky + sun</th></tr>\n";
+        *h += "<h3>Sky only against sky with sun</h3>\n<p>auto's predictor: RMS difference of the window's direct illuminance (office, equinox noon) between a coarse basis and the EPFL 145 × 1297 matrix, relative to the mean, on the work plane and on the ceiling (sensors facing down), where redirected light lands.</p>\n<table><tr><th class=\"l\">sample</th><th class=\"l\">surface</th><th class=\"l\">basis</th><th>sky only</th><th>sky + sun</th></tr>\n";
         for r in &s.sky_sun {
             let _ = writeln!(h, "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td></tr>", esc(&r.sample), esc(&r.surface), esc(&r.basis), pct(r.sky_only), pct(r.with_sun));
         }
-        h += "</table>\n";
-        h += &repro(s, "sky");
+        *h += "</table>\n";
+        *h += &repro(s, "sky");
     }
-    h += &super::pictures::html(s);
-    h += "<h2>Not compared</h2>\n<p>The paper's earlier approach for sharp devices (a two-peak <code>prism2</code> approximation) is not in the chart: prism2 models two specular redirections with fixed fractions, and the Lumitop-like sample is 25–100 % diffuse with a 10° lobe; a prism2 fit would leave out most of its light, so any time it saved would be bought with an error the chart cannot show honestly.</p>\n";
-    h += "<p><small>Data: <a href=\"results.json\">results.json</a> (one row per method and setting), <a href=\"study.json\">study.json</a> (everything).</small></p>\n</body></html>\n";
-    h
 }
 
 /// One table of times to 5 % / 2 % and their ratios to the BSDF material.

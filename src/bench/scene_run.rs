@@ -1,7 +1,7 @@
 //! One scene of the study: the reference, every method at every setting, auto.
 
 use super::*;
-
+use rows::{Against, Measured};
 
 impl Ctx<'_> {
     pub(super) fn clone_for(&self) -> Ctx<'_> {
@@ -12,7 +12,8 @@ impl Ctx<'_> {
 /// -ad of auto's pilot runs.
 pub const PILOT_AD: u32 = 256;
 
-#[allow(clippy::too_many_arguments)]
+/// One scene: the converged reference (and the radiosity one if asked), every method's
+/// ladder, auto at each target; the Pareto front and time ratios of its rows.
 pub(super) fn run_scene(
     ctx: &Ctx,
     cfg: &Config,
@@ -23,17 +24,64 @@ pub(super) fn run_scene(
     pr: &Progress,
 ) -> anyhow::Result<(SceneResult, Option<crate::reference::radiosity::Solution>)> {
     let t0 = Instant::now();
-    let engine = ctx.engine;
     let grid = methods::grid(spec, cfg.spacing);
-    let sdir = ctx.work.join(spec.key);
     let key = spec.key;
-
-    // The reference: the BSDF material, two runs with different random streams.
     pr.step(format!("{key}: reference (BSDF material -ab {} -ad {}, 2 runs)", spec.bsdf_ab(ctx.ab), cfg.ref_ad));
+    let (reference, noise_per_run) = converged_reference(ctx, cfg, spec, &grid)?;
+    pr.done();
+    let (radiosity, solution) = match cfg.radiosity_h {
+        Some(h) => {
+            pr.step(format!("{key}: radiosity reference"));
+            let (r, s) = radiosity_reference(ctx, spec, &grid, &reference.values, h)?;
+            (Some(r), Some(s))
+        }
+        None => (None, None),
+    };
+    let against = Against {
+        scene: key,
+        kind: "converged",
+        values: &reference.values,
+        noise: reference.noise_of_mean,
+        mean_lum: reference.mean_lum,
+        radiosity: radiosity.as_ref().map(|r| r.values.as_slice()),
+    };
+    let scene = SceneCtx { ctx, cfg, spec, grid: &grid, against: &against, pr };
+    let mut rows: Vec<Row> = Vec::new();
+    for (method, settings) in methods {
+        scene.ladder_rows(method, settings, &mut rows)?;
+    }
+    let mut decisions = Vec::new();
+    if inc.is_some() {
+        for &target in &cfg.targets {
+            decisions.push(scene.auto_row(target, epfl, noise_per_run, &mut rows)?);
+        }
+    }
+    let ratios_radiosity = ratios_radiosity(&rows);
+    let (ratios, workaround_bias) = rows::finish(&mut rows);
+    Ok((SceneResult {
+        key: key.into(),
+        label: spec.label.clone(),
+        grid_points: reference.values.len(),
+        reference,
+        rows,
+        ratios,
+        ratios_radiosity,
+        auto: decisions,
+        workaround_bias,
+        radiosity,
+        seconds: t0.elapsed().as_secs_f64(),
+    }, solution))
+}
+
+/// The reference: the BSDF material, two runs with different random streams (and two
+/// pictures, if asked); the noise of one run.
+fn converged_reference(ctx: &Ctx, cfg: &Config, spec: &SceneSpec, grid: &crate::scene::Grid) -> anyhow::Result<(Reference, f64)> {
+    let engine = ctx.engine;
+    let sdir = ctx.work.join(spec.key);
     let refp = methods::prepare(ctx, spec, &Method::BsdfMaterial, None, &sdir.join("reference"))?;
     let ro = methods::grid_options(refp.ab, cfg.ref_ad);
     let ((a, b), rc) = metrics::measure(|| -> anyhow::Result<_> {
-        Ok((methods::illuminance(engine, &refp.built, &grid, &ro, 0)?, methods::illuminance(engine, &refp.built, &grid, &ro, 1)?))
+        Ok((methods::illuminance(engine, &refp.built, grid, &ro, 0)?, methods::illuminance(engine, &refp.built, grid, &ro, 1)?))
     })?;
     let values: Vec<f64> = a.iter().zip(&b).map(|(x, y)| 0.5 * (x + y)).collect();
     let (noise_per_run, noise_of_mean) = metrics::two_run_noise(&a, &b);
@@ -61,82 +109,35 @@ pub(super) fn run_scene(
         noise_per_run,
         noise_of_mean,
         points: values.len(),
-        values: values.clone(),
+        values,
         mean_lum: ref_lum,
         lum_noise_of_mean: lum_noise,
     };
-    pr.done();
+    Ok((reference, noise_per_run))
+}
 
-    let (radiosity, solution) = match cfg.radiosity_h {
-        Some(h) => {
-            pr.step(format!("{key}: radiosity reference"));
-            let (r, s) = radiosity_reference(ctx, spec, &grid, &values, h)?;
-            (Some(r), Some(s))
-        }
-        None => (None, None),
-    };
-    let rad_values: Option<Vec<f64>> = radiosity.as_ref().map(|r| r.values.clone());
+/// What every step of a scene uses.
+struct SceneCtx<'a> {
+    ctx: &'a Ctx<'a>,
+    cfg: &'a Config,
+    spec: &'a SceneSpec,
+    grid: &'a crate::scene::Grid,
+    against: &'a Against<'a>,
+    pr: &'a Progress,
+}
 
-    let mut rows: Vec<Row> = Vec::new();
-    // The best error any mkillum setting reaches in this run (auto's fall-back, below).
-    let mk_floor = std::cell::Cell::new(f64::INFINITY);
-    let mut push_row = |method: &Method, st: &Setting, prep: &methods::Prepared, grid_cost: Cost, e: &[f64], extra: Cost, render: Option<(f64, Cost)>, target: Option<f64>| {
-        let (basis, interp) = match method {
-            Method::Mkillum { basis, interp, .. } => (Some(methods::basis_key(*basis).to_string()), *interp),
-            Method::BsdfMaterial | Method::Workaround { .. } => (Some("epfl".to_string()), false),
-            Method::Closed => (None, false),
-        };
-        let total = prep.cost + grid_cost + extra;
-        if target.is_none() && matches!(method, Method::Mkillum { .. }) {
-            let err = metrics::rmse_rel(e, &values);
-            if err.is_finite() {
-                mk_floor.set(mk_floor.get().min(err));
-            }
-        }
-        rows.push(Row {
-            scene: key.into(),
-            method: if target.is_some() { "auto".into() } else { method.key() },
-            label: if target.is_some() { format!("auto ({})", method.label()) } else { method.label() },
-            setting: st.label(),
-            basis,
-            samples: st.samples,
-            ab: prep.ab,
-            ad: st.ad,
-            interp,
-            output: method.output().map(str::to_string),
-            prepare_wall_s: prep.cost.wall_s + extra.wall_s,
-            prepare_cpu_s: prep.cost.cpu_s + extra.cpu_s,
-            grid_wall_s: grid_cost.wall_s,
-            grid_cpu_s: grid_cost.cpu_s,
-            wall_s: total.wall_s,
-            cpu_s: total.cpu_s,
-            rmse_rel: metrics::rmse_rel(e, &values),
-            mean_rel_err: metrics::mean_rel_err(e, &values),
-            mean_lux: metrics::mean(e),
-            render_wall_s: render.map(|r| r.1.wall_s),
-            render_cpu_s: render.map(|r| r.1.cpu_s),
-            mean_lum: render.map(|r| r.0),
-            mean_lum_rel_err: match (render, ref_lum) {
-                (Some((m, _)), Some(r)) if r > 0.0 => Some((m - r) / r),
-                _ => None,
-            },
-            pareto: false,
-            auto_target: target,
-            note: mkillum_warnings(&prep.built),
-            reference: "converged".into(),
-            reference_noise: noise_of_mean,
-            block: method.block().map(str::to_string),
-            basis_error: None,
-            rmse_rel_radiosity: rad_values.as_ref().map(|r| metrics::rmse_rel(e, r)),
-            mean_rel_err_radiosity: rad_values.as_ref().map(|r| metrics::mean_rel_err(e, r)),
-        });
-    };
+impl SceneCtx<'_> {
+    fn sdir(&self) -> PathBuf {
+        self.ctx.work.join(self.spec.key)
+    }
 
-    for (method, settings) in methods {
+    /// The rows of one method, one per setting of its ladder.
+    fn ladder_rows(&self, method: &Method, settings: &[Setting], rows: &mut Vec<Row>) -> anyhow::Result<()> {
+        let (ctx, cfg, spec, key) = (self.ctx, self.cfg, self.spec, self.spec.key);
         let mut shared: Option<methods::Prepared> = None;
         for (k, st) in settings.iter().enumerate() {
-            pr.step(format!("{key}: {} {}", method.key(), st.label()));
-            let dir = sdir.join(format!("{}_{k}", method.key()));
+            self.pr.step(format!("{key}: {} {}", method.key(), st.label()));
+            let dir = self.sdir().join(format!("{}_{k}", method.key()));
             // The BSDF material's scene does not depend on the setting: built once, and its
             // cost counted in every row.
             let prep = match (method, &shared) {
@@ -147,111 +148,90 @@ pub(super) fn run_scene(
             // `--ds`: the renderer's source subdivision for the methods' grids (a study of
             // the output source's sampling; the references keep the default).
             o.ds = cfg.grid_ds.or(o.ds);
-            let (e, gc) = metrics::measure(|| methods::illuminance(engine, &prep.built, &grid, &o, 2))?;
+            let (e, gc) = metrics::measure(|| methods::illuminance(ctx.engine, &prep.built, self.grid, &o, 2))?;
             let render = if cfg.render_x > 0 && k == cfg.render_step.min(settings.len() - 1) && !matches!(method, Method::Mkillum { interp: true, .. }) {
                 let rab = if matches!(method, Method::BsdfMaterial) { spec.bsdf_ab(cfg.render_ab) } else { cfg.render_ab };
                 let ro = methods::render_options(rab, (st.ad / 2).clamp(64, cfg.render_ref_ad / 2));
-                let hdr = sdir.join(format!("{}_{k}.hdr", method.key()));
-                let ((m, _), c) = metrics::measure(|| methods::render_mean(engine, &prep.built, cfg.render_x, &ro, &hdr))?;
+                let hdr = self.sdir().join(format!("{}_{k}.hdr", method.key()));
+                let ((m, _), c) = metrics::measure(|| methods::render_mean(ctx.engine, &prep.built, cfg.render_x, &ro, &hdr))?;
                 Some((m, c))
             } else {
                 None
             };
-            push_row(method, st, &prep, gc, &e, Cost::default(), render, None);
+            let m = Measured { method, setting: st, prep: &prep, ab: prep.ab, grid_cost: gc, extra: Cost::default(), values: &e, render, auto_target: None, basis_error: None };
+            rows.push(rows::row(&m, self.against));
             if matches!(method, Method::BsdfMaterial) && shared.is_none() {
                 shared = Some(prep);
             } else if !matches!(method, Method::BsdfMaterial) {
                 let _ = std::fs::remove_dir_all(&dir);
             }
-            pr.done();
+            self.pr.done();
         }
+        Ok(())
     }
 
-    // auto
-    let mut decisions = Vec::new();
-    if let Some(inc) = inc {
-        for &target in &cfg.targets {
-            pr.step(format!("{key}: auto, target {:.0} %", target * 100.0));
-            let (d, ac) = metrics::measure(|| -> anyhow::Result<auto::Decision> {
-                // the pre-pass (sky per patch) is part of auto's cost: run it again here
-                let SkySpec::Gensky(g) = &spec.sky else { return Err(anyhow!("auto needs a gensky sky")) };
-                let sky = g.run(engine)?;
-                let inc2 = auto::incoming(engine, &Scene::sky_text(&sky), &ctx.work)?;
-                let glass: Vec<(f64, f64)> = spec.lower.iter().map(|w| ((w.x1 - w.x0) * (w.z1 - w.z0), crate::demo::GLASS_T)).collect();
-                Ok(auto::decide(target, epfl, &inc2, &spec.upper, &glass, &grid, noise_per_run, cfg.ref_ad, noise_of_mean))
-            })?;
-            let _ = inc;
-            let mut d = d;
-            // Below the best error any mkillum setting of this run reached, no basis or s can
-            // meet the target: fall back to the BSDF material.
-            let mk_floor = mk_floor.get();
-            if !d.skipped && mk_floor.is_finite() && target < mk_floor {
-                d.basis = Some("bsdf-material".into());
-                d.output_basis = None;
-                d.bsdf_material = true;
-                d.rule.push_str(&format!(
-                    "; target below the best error of mkillum in this run ({:.1} %): the BSDF material",
-                    100.0 * mk_floor
-                ));
+    /// auto at one target: its decision (from a fresh pre-pass, part of its cost), a pilot
+    /// for -ad, and the row of the method it chose.
+    fn auto_row(&self, target: f64, epfl: &Matrix, noise_per_run: f64, rows: &mut Vec<Row>) -> anyhow::Result<auto::Decision> {
+        let (ctx, cfg, spec, key, engine) = (self.ctx, self.cfg, self.spec, self.spec.key, self.ctx.engine);
+        let noise_of_mean = self.against.noise;
+        self.pr.step(format!("{key}: auto, target {:.0} %", target * 100.0));
+        let (mut d, ac) = metrics::measure(|| -> anyhow::Result<auto::Decision> {
+            // the pre-pass (sky per patch) is part of auto's cost: run it again here
+            let SkySpec::Gensky(g) = &spec.sky else { return Err(anyhow!("auto needs a gensky sky")) };
+            let sky = g.run(engine)?;
+            let inc2 = auto::incoming(engine, &Scene::sky_text(&sky), &ctx.work)?;
+            let glass: Vec<(f64, f64)> = spec.lower.iter().map(|w| ((w.x1 - w.x0) * (w.z1 - w.z0), crate::demo::GLASS_T)).collect();
+            Ok(auto::decide(target, epfl, &inc2, &spec.upper, &glass, self.grid, noise_per_run, cfg.ref_ad, noise_of_mean))
+        })?;
+        // Below the best error any mkillum setting of this run reached, no basis or s can
+        // meet the target: fall back to the BSDF material.
+        let mk_floor = rows
+            .iter()
+            .filter(|r| r.auto_target.is_none() && r.output.is_some() && r.rmse_rel.is_finite())
+            .map(|r| r.rmse_rel)
+            .fold(f64::INFINITY, f64::min);
+        if !d.skipped && mk_floor.is_finite() && target < mk_floor {
+            d.basis = Some("bsdf-material".into());
+            d.output_basis = None;
+            d.bsdf_material = true;
+            d.rule.push_str(&format!(
+                "; target below the best error of mkillum in this run ({:.1} %): the BSDF material",
+                100.0 * mk_floor
+            ));
+        }
+        let method = match d.output_basis {
+            Some(b) => Method::Mkillum { basis: b, interp: false, cell_mean: false },
+            None if d.bsdf_material => Method::BsdfMaterial,
+            None => Method::Closed,
+        };
+        let dir = self.sdir().join(format!("auto_{}", (target * 1000.0) as u32));
+        let samples = (!d.skipped && !d.bsdf_material).then_some(d.samples);
+        let prep = methods::prepare(ctx, spec, &method, samples, &dir)?;
+        // -ad from a pilot: two runs of this scene at -ad 256 with different random
+        // streams give its own noise there; noise ∝ 1/√ad.
+        let (ad, pc) = metrics::measure(|| -> anyhow::Result<u32> {
+            let po = methods::grid_options(prep.ab, PILOT_AD);
+            let a = methods::illuminance(engine, &prep.built, self.grid, &po, 4)?;
+            let b = methods::illuminance(engine, &prep.built, self.grid, &po, 5)?;
+            let (n, _) = metrics::two_run_noise(&a, &b);
+            d.pilot_noise = Some(n);
+            let mut ad = PILOT_AD;
+            while ad < 65536 && n * (PILOT_AD as f64 / ad as f64).sqrt() > target / 3.0 {
+                ad *= 2;
             }
-            let method = match d.output_basis {
-                Some(b) => Method::Mkillum { basis: b, interp: false, cell_mean: false },
-                None if d.bsdf_material => Method::BsdfMaterial,
-                None => Method::Closed,
-            };
-            let dir = sdir.join(format!("auto_{}", (target * 1000.0) as u32));
-            let samples = (!d.skipped && !d.bsdf_material).then_some(d.samples);
-            let prep = methods::prepare(ctx, spec, &method, samples, &dir)?;
-            // -ad from a pilot: two runs of this scene at -ad 256 with different random
-            // streams give its own noise there; noise ∝ 1/√ad.
-            let (ad, pc) = metrics::measure(|| -> anyhow::Result<u32> {
-                let po = methods::grid_options(prep.ab, PILOT_AD);
-                let a = methods::illuminance(engine, &prep.built, &grid, &po, 4)?;
-                let b = methods::illuminance(engine, &prep.built, &grid, &po, 5)?;
-                let (n, _) = metrics::two_run_noise(&a, &b);
-                d.pilot_noise = Some(n);
-                let mut ad = PILOT_AD;
-                while ad < 65536 && n * (PILOT_AD as f64 / ad as f64).sqrt() > target / 3.0 {
-                    ad *= 2;
-                }
-                Ok(ad)
-            })?;
-            d.set_ad(ad, noise_of_mean);
-            let st = Setting { samples, ad };
-            let o = methods::grid_options(prep.ab, st.ad);
-            let (e, gc) = metrics::measure(|| methods::illuminance(engine, &prep.built, &grid, &o, 3))?;
-            push_row(&method, &st, &prep, gc, &e, ac + pc, None, Some(target));
-            let _ = std::fs::remove_dir_all(&dir);
-            decisions.push(d);
-            pr.done();
-        }
+            Ok(ad)
+        })?;
+        d.set_ad(ad, noise_of_mean);
+        let st = Setting { samples, ad };
+        let o = methods::grid_options(prep.ab, st.ad);
+        let (e, gc) = metrics::measure(|| methods::illuminance(engine, &prep.built, self.grid, &o, 3))?;
+        let m = Measured { method: &method, setting: &st, prep: &prep, ab: prep.ab, grid_cost: gc, extra: ac + pc, values: &e, render: None, auto_target: Some(target), basis_error: None };
+        rows.push(rows::row(&m, self.against));
+        let _ = std::fs::remove_dir_all(&dir);
+        self.pr.done();
+        Ok(d)
     }
-
-    // Pareto front and time to error.
-    let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.wall_s, r.rmse_rel)).collect();
-    for i in metrics::pareto_front(&pts) {
-        rows[i].pareto = true;
-    }
-    let ratios_radiosity = ratios_radiosity(&rows);
-    let ratios = ratios(&rows);
-    let workaround_bias = rows
-        .iter()
-        .filter(|r| r.method == "upstream-workaround")
-        .max_by(|a, b| a.wall_s.total_cmp(&b.wall_s))
-        .map(|r| (r.mean_rel_err, r.rmse_rel));
-    Ok((SceneResult {
-        key: key.into(),
-        label: spec.label.clone(),
-        grid_points: values.len(),
-        reference,
-        rows,
-        ratios,
-        ratios_radiosity,
-        auto: decisions,
-        workaround_bias,
-        radiosity,
-        seconds: t0.elapsed().as_secs_f64(),
-    }, solution))
 }
 
 

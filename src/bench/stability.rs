@@ -199,13 +199,7 @@ pub fn sweep(
     let grid = Grid::work_plane(&room, 0.8, spacing, 0.5);
     let ceiling = Grid::ceiling(&room, spacing, 0.5);
     let ab0 = RenderOptions { ab: Some(0), ..Default::default() };
-    let sky_text = |az: f64| -> anyhow::Result<String> {
-        let o = crate::radiance::Run::new(ctx.engine, "gensky")
-            .args(["-ang".to_string(), alt.to_string(), az.to_string(), "+s".to_string()])
-            .output(None)?;
-        let sky = crate::radiance::gensky::parse_sky(String::from_utf8_lossy(&o.stdout).into_owned());
-        Ok(Scene::sky_text(&sky))
-    };
+    let sky_text = |az: f64| sweep_sky(ctx, alt, az);
     // the scene without the CFS, per azimuth
     let mut closed: Vec<Vec<f64>> = Vec::new();
     let mut closed_c: Vec<Vec<f64>> = Vec::new();
@@ -253,23 +247,8 @@ pub fn sweep(
             let _ = std::fs::remove_dir_all(&dir);
             progress();
         }
-        let jumps = |vals: &[Vec<f64>]| {
-            let (mut jump, mut mjump, mut at) = (0.0f64, 0.0f64, f64::NAN);
-            for k in 1..vals.len() {
-                let peak = vals[k - 1].iter().chain(&vals[k]).fold(0.0f64, |a, b| a.max(*b));
-                let j = vals[k].iter().zip(&vals[k - 1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / peak.max(1e-9);
-                let (m1, m0) = (super::metrics::mean(&vals[k]), super::metrics::mean(&vals[k - 1]));
-                let mj = (m1 - m0).abs() / m0.abs().max(1e-9);
-                if j > jump {
-                    jump = j;
-                    at = 0.5 * (azimuths[k] + azimuths[k - 1]);
-                }
-                mjump = mjump.max(mj);
-            }
-            (jump, mjump, at)
-        };
-        let (jump, mjump, at) = jumps(&vals);
-        let (cjump, _, cat) = jumps(&cvals);
+        let (jump, mjump, at) = jumps(&vals, azimuths);
+        let (cjump, _, cat) = jumps(&cvals, azimuths);
         out.push(SweepSeries {
             ceiling_max_jump_rel: cjump,
             ceiling_at_deg: cat,
@@ -285,6 +264,33 @@ pub fn sweep(
         });
     }
     Ok(out)
+}
+
+/// `gensky -ang ALT AZ +s` as scene text.
+fn sweep_sky(ctx: &Ctx, alt: f64, az: f64) -> anyhow::Result<String> {
+    let o = crate::radiance::Run::new(ctx.engine, "gensky")
+        .args(["-ang".to_string(), alt.to_string(), az.to_string(), "+s".to_string()])
+        .output(None)?;
+    let sky = crate::radiance::gensky::parse_sky(String::from_utf8_lossy(&o.stdout).into_owned());
+    Ok(Scene::sky_text(&sky))
+}
+
+/// The largest jump of any sensor between consecutive azimuths (relative to the peak of the
+/// two), where it is, and the largest relative change of the mean.
+fn jumps(vals: &[Vec<f64>], azimuths: &[f64]) -> (f64, f64, f64) {
+    let (mut jump, mut mjump, mut at) = (0.0f64, 0.0f64, f64::NAN);
+    for k in 1..vals.len() {
+        let peak = vals[k - 1].iter().chain(&vals[k]).fold(0.0f64, |a, b| a.max(*b));
+        let j = vals[k].iter().zip(&vals[k - 1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / peak.max(1e-9);
+        let (m1, m0) = (super::metrics::mean(&vals[k]), super::metrics::mean(&vals[k - 1]));
+        let mj = (m1 - m0).abs() / m0.abs().max(1e-9);
+        if j > jump {
+            jump = j;
+            at = 0.5 * (azimuths[k] + azimuths[k - 1]);
+        }
+        mjump = mjump.max(mj);
+    }
+    (jump, mjump, at)
 }
 
 #[derive(Debug, Clone, Serialize)]

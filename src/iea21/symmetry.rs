@@ -86,45 +86,8 @@ pub fn expand(files: &[MeasuredFile], isym: u8) -> Result<Vec<Source>, Error> {
         let src_of = |k: usize| measured[band.first + (k % n)];
         let found = match isym {
             0 => None,
-            1 => {
-                // The nearest measured azimuth of the band: the smallest rotation.
-                (1..=n / 2)
-                    .flat_map(|d| {
-                        [(target.k + n - d) % n, (target.k + d) % n]
-                            .into_iter()
-                            .map(move |k| (k, d))
-                    })
-                    .find_map(|(k, _)| src_of(k).map(|f| (f, k)))
-                    .map(|(f, k)| {
-                        let mut delta = 360.0 * (target.k as f64 - k as f64) / n as f64;
-                        if delta > 180.0 {
-                            delta -= 360.0;
-                        } else if delta <= -180.0 {
-                            delta += 360.0;
-                        }
-                        Source::Derived {
-                            from: f,
-                            map: Map::Rotate(delta),
-                        }
-                    })
-            }
-            _ => {
-                let maps: &[Map] = match isym {
-                    2 => &[Map::MirrorY],
-                    3 => &[Map::MirrorX],
-                    _ => &[Map::MirrorY, Map::MirrorX, Map::Both],
-                };
-                // Each map is an involution: the source of target k under M is M(k).
-                maps.iter().find_map(|&m| {
-                    let k = match m {
-                        Map::MirrorY => (n - target.k) % n,
-                        Map::MirrorX => (n / 2 + n - target.k) % n,
-                        Map::Both => (target.k + n / 2) % n,
-                        Map::Rotate(_) => unreachable!(),
-                    };
-                    src_of(k).map(|f| Source::Derived { from: f, map: m })
-                })
-            }
+            1 => rotated(target, n, &src_of),
+            _ => mirrored(target, n, isym, &src_of),
         };
         out[ti] = found;
     }
@@ -142,4 +105,46 @@ pub fn expand(files: &[MeasuredFile], isym: u8) -> Result<Vec<Source>, Error> {
         });
     }
     Ok(out.into_iter().map(|s| s.expect("checked above")).collect())
+}
+
+/// Isym 1: the nearest measured azimuth of the band (the smallest rotation).
+fn rotated(target: &Incidence, n: usize, src_of: &dyn Fn(usize) -> Option<usize>) -> Option<Source> {
+    (1..=n / 2)
+        .flat_map(|d| {
+            [(target.k + n - d) % n, (target.k + d) % n]
+                .into_iter()
+                .map(move |k| (k, d))
+        })
+        .find_map(|(k, _)| src_of(k).map(|f| (f, k)))
+        .map(|(f, k)| {
+            let mut delta = 360.0 * (target.k as f64 - k as f64) / n as f64;
+            if delta > 180.0 {
+                delta -= 360.0;
+            } else if delta <= -180.0 {
+                delta += 360.0;
+            }
+            Source::Derived {
+                from: f,
+                map: Map::Rotate(delta),
+            }
+        })
+}
+
+/// Isym 2, 3, 4: the first of the symmetry's mirrors whose source is measured.
+fn mirrored(target: &Incidence, n: usize, isym: u8, src_of: &dyn Fn(usize) -> Option<usize>) -> Option<Source> {
+    let maps: &[Map] = match isym {
+        2 => &[Map::MirrorY],
+        3 => &[Map::MirrorX],
+        _ => &[Map::MirrorY, Map::MirrorX, Map::Both],
+    };
+    // Each map is an involution: the source of target k under M is M(k).
+    maps.iter().find_map(|&m| {
+        let k = match m {
+            Map::MirrorY => (n - target.k) % n,
+            Map::MirrorX => (n / 2 + n - target.k) % n,
+            Map::Both => (target.k + n / 2) % n,
+            Map::Rotate(_) => unreachable!(),
+        };
+        src_of(k).map(|f| Source::Derived { from: f, map: m })
+    })
 }

@@ -128,24 +128,8 @@ pub fn samples(
             ),
         });
     }
-    let mut grid: Vec<(f64, f64)> = Vec::new();
-    let nth = ((180.0 - 95.0) / DTHETA) as usize;
-    for it in 0..nth {
-        let t2 = 95.0 + DTHETA * it as f64;
-        for ip in 0..(360.0 / DPHI) as usize {
-            grid.push((DPHI * ip as f64, t2));
-        }
-    }
-    grid.push((0.0, 180.0));
-    let omega = |t2: f64| -> f64 {
-        // Projected solid angle of the sample's cell (BSDF-frame θ'' = 180° − θ2).
-        if t2 >= 180.0 {
-            super::convert::band_proj(0.0, 0.5 * DTHETA) * 360f64.to_radians()
-        } else {
-            super::convert::band_proj(180.0 - t2 - 0.5 * DTHETA, 180.0 - t2 + 0.5 * DTHETA)
-                * DPHI.to_radians()
-        }
-    };
+    let grid = sample_grid();
+    let omega = cell_omega;
     let s = dir(theta1, phi1);
     let t = [-s[0], -s[1], -s[2]];
     let lobe = |axis: [f64; 3]| -> Vec<f64> {
@@ -159,7 +143,6 @@ pub fn samples(
     };
     let normalise = |g: Vec<f64>, total: f64| -> Result<Vec<f64>, Error> {
         let sum: f64 = g.iter().zip(&grid).map(|(v, &(_, t2))| v * omega(t2)).sum();
-        // NaN too.
         if sum.is_nan() || sum <= 0.0 {
             return Err(Error::Inconsistent {
                 what: format!(
@@ -191,6 +174,30 @@ pub fn samples(
         .zip(values)
         .map(|((p2, t2), v)| (p2, t2, v))
         .collect())
+}
+
+/// The (φ2, θ2) of the samples: the 5° grid, and the θ2 = 180° line.
+fn sample_grid() -> Vec<(f64, f64)> {
+    let mut grid: Vec<(f64, f64)> = Vec::new();
+    let nth = ((180.0 - 95.0) / DTHETA) as usize;
+    for it in 0..nth {
+        let t2 = 95.0 + DTHETA * it as f64;
+        for ip in 0..(360.0 / DPHI) as usize {
+            grid.push((DPHI * ip as f64, t2));
+        }
+    }
+    grid.push((0.0, 180.0));
+    grid
+}
+
+/// Projected solid angle of a sample's cell (BSDF-frame θ'' = 180° − θ2).
+fn cell_omega(t2: f64) -> f64 {
+    if t2 >= 180.0 {
+        super::convert::band_proj(0.0, 0.5 * DTHETA) * 360f64.to_radians()
+    } else {
+        super::convert::band_proj(180.0 - t2 - 0.5 * DTHETA, 180.0 - t2 + 0.5 * DTHETA)
+            * DPHI.to_radians()
+    }
 }
 
 /// Which incidences a set with this `#Isym` contains (measurement frame).

@@ -129,7 +129,6 @@ pub fn ramp(t: f64) -> [u8; 3] {
 
 /// A round number ≥ v (1, 2, 2.5, 5 × 10^n).
 pub fn nice_ceil(v: f64) -> f64 {
-    // NaN too.
     if !v.is_finite() || v <= 0.0 {
         return 1.0;
     }

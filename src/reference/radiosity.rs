@@ -94,7 +94,6 @@ pub struct Balance {
 /// its average over the cell to about `tol_direct` (relative; 1e-3 conserves the windows' flux
 /// to 2e-5 in the office), the beam of plain glazing exactly (its footprint on the cell).
 pub fn solve(room: &BoxRoom, emitters: &[Emitter], h: f64, tol_direct: f64) -> Result<Solution, Error> {
-    // NaN too.
     if h.is_nan() || h <= 0.0 || room.size.iter().any(|d| d.is_nan() || *d <= 0.0) {
         return Err(Error::Room(format!("cell size {h} and room size {:?} must be positive", room.size)));
     }

@@ -233,29 +233,10 @@ pub fn read_str(text: &str, file: &str) -> Result<TreeFile, Error> {
                             }
                             continue;
                         }
-                        let Some(nd) = ndim else {
-                            return Err(cx.err(start, "WavelengthDataBlock before IncidentDataStructure TensorTree3/4"));
-                        };
-                        let Some((d, dat)) = dir.take() else {
-                            return Err(cx.err(start, "WavelengthDataBlock without a WavelengthDataDirection"));
-                        };
-                        let direction = Direction::parse(&d).ok_or_else(|| {
-                            cx.err(dat, format!("WavelengthDataDirection '{d}': expected Transmission Front, Transmission Back, Reflection Front or Reflection Back"))
-                        })?;
-                        match basis.take() {
-                            Some(b) if b == "LBNL/Shirley-Chiu" => {}
-                            Some(b) => return Err(cx.err(start, format!("tensor tree with AngleBasis '{b}': expected LBNL/Shirley-Chiu"))),
-                            None => return Err(cx.err(start, "tensor-tree WavelengthDataBlock without an AngleBasis (LBNL/Shirley-Chiu)")),
-                        }
-                        let Some((a, b)) = data.take() else {
-                            return Err(cx.err(start, "WavelengthDataBlock without ScatteringData"));
-                        };
-                        if blocks.iter().any(|x| x.direction == direction) {
-                            return Err(cx.err(start, format!("a second '{}' block for Visible", direction.as_str())));
-                        }
-                        let (tree, neg) = parse_tree(&cx, &text[a..b], a, nd)?;
+                        let p = Pending { dir: dir.take(), basis: basis.take(), data: data.take() };
+                        let (block, neg) = visible_block(&cx, ndim, p, start, &blocks)?;
                         negatives += neg;
-                        blocks.push(TreeBlock { direction, tree });
+                        blocks.push(block);
                     }
                     _ => {}
                 }
@@ -277,4 +258,38 @@ pub fn read_str(text: &str, file: &str) -> Result<TreeFile, Error> {
         notes.push(format!("{negatives} negative values read as 0 (as Radiance does)"));
     }
     Ok(TreeFile { material, ndim, blocks, notes })
+}
+
+/// What a WavelengthDataBlock has collected when it closes.
+struct Pending {
+    dir: Option<(String, usize)>,
+    basis: Option<String>,
+    data: Option<(usize, usize)>,
+}
+
+/// A Visible WavelengthDataBlock closing at `start`: its checks, then its tree and the count
+/// of its negative values.
+fn visible_block(cx: &Ctx, ndim: Option<usize>, p: Pending, start: usize, blocks: &[TreeBlock]) -> Result<(TreeBlock, usize), Error> {
+    let Some(nd) = ndim else {
+        return Err(cx.err(start, "WavelengthDataBlock before IncidentDataStructure TensorTree3/4"));
+    };
+    let Some((d, dat)) = p.dir else {
+        return Err(cx.err(start, "WavelengthDataBlock without a WavelengthDataDirection"));
+    };
+    let direction = Direction::parse(&d).ok_or_else(|| {
+        cx.err(dat, format!("WavelengthDataDirection '{d}': expected Transmission Front, Transmission Back, Reflection Front or Reflection Back"))
+    })?;
+    match p.basis {
+        Some(b) if b == "LBNL/Shirley-Chiu" => {}
+        Some(b) => return Err(cx.err(start, format!("tensor tree with AngleBasis '{b}': expected LBNL/Shirley-Chiu"))),
+        None => return Err(cx.err(start, "tensor-tree WavelengthDataBlock without an AngleBasis (LBNL/Shirley-Chiu)")),
+    }
+    let Some((a, b)) = p.data else {
+        return Err(cx.err(start, "WavelengthDataBlock without ScatteringData"));
+    };
+    if blocks.iter().any(|x| x.direction == direction) {
+        return Err(cx.err(start, format!("a second '{}' block for Visible", direction.as_str())));
+    }
+    let (tree, neg) = parse_tree(cx, &cx.text[a..b], a, nd)?;
+    Ok((TreeBlock { direction, tree }, neg))
 }

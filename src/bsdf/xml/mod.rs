@@ -56,6 +56,7 @@ pub fn write_to(w: &mut dyn Write, file: &BsdfFile, opts: &WriteOptions) -> Resu
     emit(w, file, opts).map_err(|source| Error::Io { path: "<output>".into(), source })
 }
 
+mod elements;
 mod read;
 mod write;
 

@@ -1,100 +1,11 @@
 //! The reader: quick-xml events into a `BsdfFile`, with `file:line:col` errors.
 
 use super::line_col;
+use super::elements::{BasisBlock, Layout, PendingBasis, PendingBlock, Tag, tag_of};
 use crate::basis::{Basis, Registry};
 use crate::bsdf::{BsdfFile, Component, Direction, Error, Material, Matrix, Wavelength};
 use quick_xml::events::Event;
 use std::sync::Arc;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Tag {
-    Material,
-    Name,
-    Manufacturer,
-    DeviceType,
-    Thickness,
-    Width,
-    Height,
-    DataDefinition,
-    IncidentDataStructure,
-    AngleBasis,
-    AngleBasisName,
-    AngleBasisBlock,
-    Theta,
-    NPhis,
-    LowerTheta,
-    UpperTheta,
-    WavelengthData,
-    Wavelength,
-    WavelengthDataBlock,
-    WavelengthDataDirection,
-    ColumnAngleBasis,
-    RowAngleBasis,
-    ScatteringData,
-    Other,
-}
-
-fn tag_of(name: &str) -> Tag {
-    match name {
-        "Material" => Tag::Material,
-        "Name" => Tag::Name,
-        "Manufacturer" => Tag::Manufacturer,
-        "DeviceType" => Tag::DeviceType,
-        "Thickness" => Tag::Thickness,
-        "Width" => Tag::Width,
-        "Height" => Tag::Height,
-        "DataDefinition" => Tag::DataDefinition,
-        "IncidentDataStructure" => Tag::IncidentDataStructure,
-        "AngleBasis" => Tag::AngleBasis,
-        "AngleBasisName" => Tag::AngleBasisName,
-        "AngleBasisBlock" => Tag::AngleBasisBlock,
-        "Theta" => Tag::Theta,
-        "nPhis" => Tag::NPhis,
-        "LowerTheta" => Tag::LowerTheta,
-        "UpperTheta" => Tag::UpperTheta,
-        "WavelengthData" => Tag::WavelengthData,
-        "Wavelength" => Tag::Wavelength,
-        "WavelengthDataBlock" => Tag::WavelengthDataBlock,
-        "WavelengthDataDirection" => Tag::WavelengthDataDirection,
-        "ColumnAngleBasis" => Tag::ColumnAngleBasis,
-        "RowAngleBasis" => Tag::RowAngleBasis,
-        "ScatteringData" => Tag::ScatteringData,
-        _ => Tag::Other,
-    }
-}
-
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Layout {
-    Columns,
-    Rows,
-}
-
-#[derive(Default)]
-struct BasisBlock {
-    nphis: Option<(usize, usize)>,
-    lower: Option<(f64, usize)>,
-    upper: Option<(f64, usize)>,
-    at: usize,
-}
-
-#[derive(Default)]
-struct PendingBasis {
-    name: Option<String>,
-    blocks: Vec<BasisBlock>,
-    at: usize,
-}
-
-struct PendingBlock {
-    direction: Option<Direction>,
-    cols: Option<(String, usize)>,
-    rows: Option<(String, usize)>,
-    values: Vec<f64>,
-    data_at: Option<usize>,
-    /// Offset of the value that made the count exceed what the bases allow.
-    first_extra: Option<usize>,
-    expected: Option<usize>,
-    at: usize,
-}
 
 pub(super) struct Parser<'a, 'r> {
     text: &'a str,

@@ -18,7 +18,6 @@ pub(super) fn patch_irradiance(window: &Window, basis: &Basis, radiance: &[f64],
         return 0.0;
     };
     let scale_abs = crate::reference::projected_solid_angle(&window.polygon, p, n) * radiance.iter().cloned().fold(0.0, f64::max);
-    // NaN too.
     if scale_abs.is_nan() || scale_abs <= 0.0 {
         return 0.0;
     }
@@ -53,7 +52,6 @@ impl Polar {
     fn new(window: &Window, p: V3, n: V3) -> Option<Polar> {
         let (fx, fy, fz) = (window.frame.x, window.frame.y, window.frame.z);
         let h = dot(sub(p, window.polygon[0]), fz);
-        // NaN too.
         if h.is_nan() || h <= 0.0 {
             return None;
         }
@@ -128,7 +126,6 @@ impl Polar {
         } else if c0 <= 0.0 {
             return 0.0;
         }
-        // NaN too.
         if r2.is_nan() || r1.is_nan() || r2 <= r1 {
             return 0.0;
         }

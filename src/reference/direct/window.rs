@@ -25,7 +25,6 @@ impl Window {
             nv = add(nv, cross(polygon[k], polygon[(k + 1) % polygon.len()]));
         }
         let area = 0.5 * norm(nv);
-        // NaN too.
         if area.is_nan() || area <= 0.0 {
             return bad("the polygon has no area".into());
         }
@@ -63,7 +62,6 @@ impl Window {
             return None;
         }
         let t = dot(sub(self.polygon[0], org), z) / den;
-        // NaN too.
         if t.is_nan() || t <= 0.0 {
             return None;
         }
