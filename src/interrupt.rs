@@ -26,6 +26,18 @@ pub fn interrupted() -> bool {
     INTERRUPTED.load(Ordering::SeqCst)
 }
 
+/// What the handler does, for hosts with their own signal handling (the Python module: Python
+/// owns SIGINT there and tells us): stop the running children, make long loops return.
+pub fn request() {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+    kill_children();
+}
+
+/// Forgets an earlier interrupt, for hosts that go on after one (a Python session).
+pub fn clear() {
+    INTERRUPTED.store(false, Ordering::SeqCst);
+}
+
 /// An error to return from long loops once interrupted.
 #[derive(Debug, thiserror::Error)]
 #[error("interrupted")]

@@ -34,9 +34,25 @@ struct TreeInfo {
     max_theta: f64,
 }
 
-pub fn run(args: Args) -> anyhow::Result<i32> {
-    let (any, mut notes) =
-        bsdf::read_any(&args.file).with_context(|| format!("cannot load BSDF {}", args.file.display()))?;
+/// Everything `check` reports on a file, computed once for the text and the JSON.
+pub struct Checked {
+    file: bsdf::BsdfFile,
+    trees: Vec<TreeInfo>,
+    notes: Vec<String>,
+    reports: Vec<analysis::Report>,
+    recip: analysis::FileReciprocity,
+    disagreement: Option<analysis::BlockDisagreement>,
+}
+
+impl Checked {
+    /// Whether some component transmits or reflects more than it receives (exit status 2).
+    pub fn energy_violated(&self) -> bool {
+        self.reports.iter().any(|r| !r.energy_violations.is_empty())
+    }
+}
+
+/// Analyses a loaded file (`notes`: what the reader left out). The library side of `check`.
+pub fn analyse(any: bsdf::AnyBsdf, mut notes: Vec<String>, tolerance: f64, clamp_negative: bool) -> Checked {
     let mut trees = Vec::new();
     let file = match any {
         bsdf::AnyBsdf::Matrix(f) => f,
@@ -52,61 +68,74 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
             f
         }
     };
+    let opts = analysis::Options { tolerance, clamp_negative };
+    let reports: Vec<analysis::Report> = file.components.iter().map(|c| analysis::analyse(c, &opts)).collect();
+    let recip = analysis::file_reciprocity(&file, bsdf::Wavelength::Visible);
+    let disagreement = analysis::block_disagreement(&file);
+    Checked { file, trees, notes, reports, recip, disagreement }
+}
+
+/// The object `cfsrad check --json` prints (`name`: its "file" field).
+pub fn to_json(name: &str, c: &Checked) -> serde_json::Value {
+    let Checked { file, trees, notes, reports, recip, disagreement } = c;
+    let comps: Vec<serde_json::Value> = reports
+        .iter()
+        .map(|r| {
+            serde_json::json!({
+                "direction": r.direction.as_str(),
+                "wavelength": r.wavelength.as_str(),
+                "column_basis": r.column_basis,
+                "row_basis": r.row_basis,
+                "ninc": r.ninc,
+                "nout": r.nout,
+                "hemispherical": r.hemispherical,
+                "max_hemispherical": r.max_hemispherical,
+                "max_at": r.max_at,
+                "min_hemispherical": r.min_hemispherical,
+                "lambertian": r.lambertian,
+                "negative_values": r.negative_values,
+                "most_negative": r.most_negative,
+                "energy_violations": r.energy_violations.iter().map(|(i, t)| serde_json::json!({"column": i, "hemispherical": t})).collect::<Vec<_>>(),
+                "symmetry": r.symmetry.map(stats_json),
+            })
+        })
+        .collect();
+    let m = &file.material;
+    let dis = disagreement.as_ref().map(|d| {
+        serde_json::json!({"uniform_sky_front": d.uniform_front, "uniform_sky_back": d.uniform_back,
+                           "uniform_sky_pct": d.uniform_pct(), "max_abs": d.max_abs, "max_at": d.max_at,
+                           "significant": d.significant()})
+    });
+    serde_json::json!({
+        "file": name,
+        "material": {"name": m.name, "manufacturer": m.manufacturer, "device_type": m.device_type,
+                     "thickness_m": m.thickness, "width_m": m.width, "height_m": m.height},
+        "components": comps,
+        "reciprocity": {
+            "transmission": recip.transmission.map(stats_json),
+            "reflection_front": recip.reflection_front.map(stats_json),
+            "reflection_back": recip.reflection_back.map(stats_json),
+        },
+        "transmission_blocks": dis,
+        "tensor_tree": (!trees.is_empty()).then(|| trees.iter().map(|t| serde_json::json!({
+            "direction": t.direction.as_str(), "ndim": t.ndim, "leaves": t.leaves,
+            "max_hemispherical": t.max, "min_hemispherical": t.min, "max_at_theta": t.max_theta,
+        })).collect::<Vec<_>>()),
+        "notes": notes,
+    })
+}
+
+pub fn run(args: Args) -> anyhow::Result<i32> {
+    let (any, notes) =
+        bsdf::read_any(&args.file).with_context(|| format!("cannot load BSDF {}", args.file.display()))?;
     for n in &notes {
         eprintln!("cfsrad: note: {}: {n}", args.file.display());
     }
-    let opts = analysis::Options { tolerance: args.tolerance, clamp_negative: args.clamp_negative };
-    let reports: Vec<analysis::Report> = file.components.iter().map(|c| analysis::analyse(c, &opts)).collect();
-    let bad = reports.iter().any(|r| !r.energy_violations.is_empty());
-    let recip = analysis::file_reciprocity(&file, bsdf::Wavelength::Visible);
-    let disagreement = analysis::block_disagreement(&file);
+    let c = analyse(any, notes, args.tolerance, args.clamp_negative);
+    let Checked { file, trees, reports, recip, disagreement, .. } = &c;
+    let bad = c.energy_violated();
     if args.json {
-        let comps: Vec<serde_json::Value> = reports
-            .iter()
-            .map(|r| {
-                serde_json::json!({
-                    "direction": r.direction.as_str(),
-                    "wavelength": r.wavelength.as_str(),
-                    "column_basis": r.column_basis,
-                    "row_basis": r.row_basis,
-                    "ninc": r.ninc,
-                    "nout": r.nout,
-                    "hemispherical": r.hemispherical,
-                    "max_hemispherical": r.max_hemispherical,
-                    "max_at": r.max_at,
-                    "min_hemispherical": r.min_hemispherical,
-                    "lambertian": r.lambertian,
-                    "negative_values": r.negative_values,
-                    "most_negative": r.most_negative,
-                    "energy_violations": r.energy_violations.iter().map(|(i, t)| serde_json::json!({"column": i, "hemispherical": t})).collect::<Vec<_>>(),
-                    "symmetry": r.symmetry.map(stats_json),
-                })
-            })
-            .collect();
-        let m = &file.material;
-        let dis = disagreement.as_ref().map(|d| {
-            serde_json::json!({"uniform_sky_front": d.uniform_front, "uniform_sky_back": d.uniform_back,
-                               "uniform_sky_pct": d.uniform_pct(), "max_abs": d.max_abs, "max_at": d.max_at,
-                               "significant": d.significant()})
-        });
-        let out = serde_json::json!({
-            "file": args.file.display().to_string(),
-            "material": {"name": m.name, "manufacturer": m.manufacturer, "device_type": m.device_type,
-                         "thickness_m": m.thickness, "width_m": m.width, "height_m": m.height},
-            "components": comps,
-            "reciprocity": {
-                "transmission": recip.transmission.map(stats_json),
-                "reflection_front": recip.reflection_front.map(stats_json),
-                "reflection_back": recip.reflection_back.map(stats_json),
-            },
-            "transmission_blocks": dis,
-            "tensor_tree": (!trees.is_empty()).then(|| trees.iter().map(|t| serde_json::json!({
-                "direction": t.direction.as_str(), "ndim": t.ndim, "leaves": t.leaves,
-                "max_hemispherical": t.max, "min_hemispherical": t.min, "max_at_theta": t.max_theta,
-            })).collect::<Vec<_>>()),
-            "notes": notes,
-        });
-        println!("{out}");
+        println!("{}", to_json(&args.file.display().to_string(), &c));
     } else {
         for t in &trees {
             println!(
@@ -122,8 +151,8 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         if !trees.is_empty() {
             println!("(the blocks below are the trees integrated over LBNL/Klems Full patches)");
         }
-        print_text(&args, &file, &reports);
-        print_reciprocity(&recip);
+        print_text(&args, file, reports);
+        print_reciprocity(recip);
     }
     if let Some(d) = disagreement.as_ref().filter(|d| d.significant()) {
         let cols = &file.component(bsdf::Direction::TransmissionFront, bsdf::Wavelength::Visible).unwrap().matrix.cols;

@@ -73,13 +73,19 @@ pub fn report(r: anyhow::Result<i32>) -> i32 {
 /// `PROG: message`, then each cause that the lines before do not already say (a typed
 /// error often shows its source in its own message).
 pub fn print_error(prog: &str, e: &anyhow::Error) {
+    eprintln!("{prog}: {}", error_message(e));
+}
+
+/// The message [`print_error`] prints after `PROG: ` (the causes on lines of their own).
+pub fn error_message(e: &anyhow::Error) -> String {
     let mut said = e.to_string();
-    eprintln!("{prog}: {said}");
+    let mut text = said.clone();
     for cause in e.chain().skip(1) {
         let c = cause.to_string();
         if !said.contains(&c) {
-            eprintln!("  caused by: {c}");
+            text.push_str(&format!("\n  caused by: {c}"));
             said.push_str(&c);
         }
     }
+    text
 }

@@ -52,16 +52,25 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     for n in &notes {
         eprintln!("cfsrad: note: {}: {n}", args.file.display());
     }
-    let out = match any {
+    let (out, more) = rebin_any(any, &cols, &rows, &args.file.display().to_string())?;
+    for n in more {
+        eprintln!("cfsrad: note: {}: {n}", args.file.display());
+    }
+    bsdf::write_file(&args.output, &out, &Default::default())
+        .with_context(|| format!("cannot write {}", args.output.display()))?;
+    Ok(0)
+}
+
+/// A matrix or tensor-tree file as a matrix file with columns `cols` and (transmission) rows
+/// `rows`, with notes on what a tree left out. `name` names the file in errors.
+pub fn rebin_any(any: AnyBsdf, cols: &Arc<Basis>, rows: &Arc<Basis>, name: &str) -> anyhow::Result<(bsdf::BsdfFile, Vec<String>)> {
+    Ok(match any {
         AnyBsdf::Tree(t) => {
-            let (f, more) = t.to_bsdf_file(&cols, &rows);
-            for n in more {
-                eprintln!("cfsrad: note: {}: {n}", args.file.display());
-            }
+            let (f, more) = t.to_bsdf_file(cols, rows);
             if f.components.is_empty() {
-                bail!("{}: no transmission tree to convert", args.file.display());
+                bail!("{name}: no transmission tree to convert");
             }
-            f
+            (f, more)
         }
         AnyBsdf::Matrix(mut f) => {
             for c in &mut f.components {
@@ -72,10 +81,7 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
                 };
                 c.matrix = bsdf::rebin(&c.matrix, cc, rr);
             }
-            f
+            (f, Vec::new())
         }
-    };
-    bsdf::write_file(&args.output, &out, &Default::default())
-        .with_context(|| format!("cannot write {}", args.output.display()))?;
-    Ok(0)
+    })
 }

@@ -1,0 +1,131 @@
+//! `cfsrad.Model`: the building a user brings (`cfsrad.toml` or a honeybee folder), as the
+//! library reads and checks it (`cfsrad::model`).
+
+use crate::call::{interruptible, to_py};
+use cfsrad::model;
+use numpy::{IntoPyArray, PyArray2, ndarray::Array2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+/// A model: your Radiance files (materials, geometry), windows (plain glazing, or a CFS with
+/// its BSDF file), sensor grids, views and site.
+///
+/// Load one with `Model.load("cfsrad.toml")` (or a directory holding a cfsrad.toml or a
+/// honeybee-radiance folder.cfg). `check()` builds the octree and checks everything the
+/// engine can see: undefined modifiers (with file and line), each window's room side,
+/// sensors outside the model or inside solids, windows no sensor can see.
+#[pyclass(module = "cfsrad", frozen)]
+pub struct Model {
+    pub model: Mutex<model::Model>,
+}
+
+impl Model {
+    pub fn get(&self) -> std::sync::MutexGuard<'_, model::Model> {
+        self.model.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+#[pymethods]
+impl Model {
+    /// Reads a model: a cfsrad.toml (any .toml), or a directory with a cfsrad.toml or a
+    /// honeybee-radiance folder.cfg. Raises cfsrad.Error as `file:line: what`.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Model> {
+        let m = interruptible(py, || Ok(model::Model::load(&path)?))?;
+        Ok(Model { model: Mutex::new(m) })
+    }
+
+    /// Runs the checks that need the engine and returns their report as a dict: windows
+    /// (name, polygons, area, room_normal, orientation, bsdf), grids (name, sensors, outside,
+    /// in_solid), bounds, warnings. Sets each window's room side (used by later runs).
+    fn check(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let report = interruptible(py, || {
+            let engine = cfsrad::engine::Engine::ensure()?;
+            let dir = tempfile::tempdir()?;
+            let mut m = self.get();
+            Ok(model::check::run(&mut m, engine, dir.path())?)
+        })?;
+        to_py(py, &report)
+    }
+
+    /// The model's name ([model] name).
+    #[getter]
+    fn name(&self) -> String {
+        self.get().name.clone()
+    }
+
+    /// The file the model was read from.
+    #[getter]
+    fn path(&self) -> String {
+        self.get().path.display().to_string()
+    }
+
+    /// "m" or "ft"; None when the model does not say.
+    #[getter]
+    fn units(&self) -> Option<&'static str> {
+        let m = self.get();
+        m.units_given.then(|| m.units.as_str())
+    }
+
+    /// The windows, as dicts: name, files, bsdf (None: plain glazing), up, area, room_normal.
+    #[getter]
+    fn windows(&self, py: Python<'_>) -> PyResult<Vec<Py<PyAny>>> {
+        let m = self.get();
+        m.windows
+            .iter()
+            .map(|w| {
+                let d = PyDict::new(py);
+                d.set_item("name", &w.name)?;
+                d.set_item("files", w.files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>())?;
+                d.set_item("bsdf", w.bsdf.as_ref().map(|f| f.display().to_string()))?;
+                d.set_item("up", &w.up)?;
+                d.set_item("area", w.area())?;
+                d.set_item("room_normal", w.room_normal)?;
+                Ok(d.into_any().unbind())
+            })
+            .collect()
+    }
+
+    /// The grids' names, in order.
+    #[getter]
+    fn grids(&self) -> Vec<String> {
+        self.get().grids.iter().map(|g| g.name.clone()).collect()
+    }
+
+    /// The views' names, in order.
+    #[getter]
+    fn views(&self) -> Vec<String> {
+        self.get().views.iter().map(|v| v.name.clone()).collect()
+    }
+
+    /// A grid's sensors, shape (n, 6): x y z dx dy dz in model units.
+    fn sensors<'py>(&self, py: Python<'py>, grid: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let m = self.get();
+        let g = m.grid(grid).ok_or_else(|| {
+            let names: Vec<&str> = m.grids.iter().map(|g| g.name.as_str()).collect();
+            crate::Error::new_err(format!("{}: no grid '{grid}' (grids: {})", m.path.display(), names.join(", ")))
+        })?;
+        let v: Vec<f64> = g.sensors.iter().flatten().copied().collect();
+        Ok(Array2::from_shape_vec((g.sensors.len(), 6), v).map_err(|e| crate::Error::new_err(e.to_string()))?.into_pyarray(py))
+    }
+
+    /// The site: latitude, longitude (east +), timezone (hours east of UTC), elevation,
+    /// rotation (degrees CCW from +Y to north); None where the model does not say.
+    #[getter]
+    fn site(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        to_py(py, &self.get().site)
+    }
+
+    /// What loading found worth saying but not fatal.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.get().warnings.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        let m = self.get();
+        format!("<cfsrad.Model '{}' from {}: {} window(s), {} grid(s), {} view(s)>", m.name, m.path.display(), m.windows.len(), m.grids.len(), m.views.len())
+    }
+}
