@@ -19,8 +19,8 @@ stopped and nothing partial is written. The Radiance engine is found or installe
 command line does it (``engine_path()``).
 """
 
-from ._cfsrad import Basis, Bsdf, Error, Model, convert, engine_path, mkillum, synth
+from ._cfsrad import Basis, Bsdf, Error, Model, convert, engine_path, engine_program, mkillum, synth
 from . import reference
 
-__all__ = ["Basis", "Bsdf", "Error", "Model", "convert", "engine_path", "mkillum", "reference", "synth"]
+__all__ = ["Basis", "Bsdf", "Error", "Model", "convert", "engine_path", "engine_program", "mkillum", "reference", "synth"]
 __version__ = "0.1.0"

@@ -4,7 +4,7 @@
 use crate::Error;
 use crate::call::{interruptible, to_py, value_enum};
 use cfsrad::bsdf::{self, AnyBsdf, BsdfFile, Direction, Wavelength};
-use numpy::{IntoPyArray, PyArray1, PyArray2, ndarray::Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, ndarray::Array2};
 use pyo3::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -107,6 +107,32 @@ impl Bsdf {
             bsdf::read_any(&path).with_context(|| format!("cannot load BSDF {}", path.display()))
         })?;
         Ok(Bsdf { any, notes, name: path.display().to_string(), report: None })
+    }
+
+    /// A transmission-front BSDF from a numpy array of shape (outgoing patches, incident
+    /// patches) in 1/sr, the orientation matrix() returns. basis_in, basis_out: basis names
+    /// (kf, kh, kq, tregenza, 5deg, or a full name); basis_out defaults to basis_in.
+    #[staticmethod]
+    #[pyo3(signature = (matrix, basis_in, basis_out=None, name="matrix"))]
+    fn from_matrix(matrix: PyReadonlyArray2<'_, f64>, basis_in: &str, basis_out: Option<&str>, name: &str) -> PyResult<Bsdf> {
+        let named = |s: &str| cfsrad::cli::rebin::basis_named(s).map_err(crate::call::to_err);
+        let cols = named(basis_in)?;
+        let rows = named(basis_out.unwrap_or(basis_in))?;
+        let a = matrix.as_array();
+        if a.shape() != [rows.len(), cols.len()] {
+            return Err(Error::new_err(format!(
+                "matrix of shape {:?}: expected ({}, {}) = ({} outgoing patches, {} incident patches)",
+                a.shape(),
+                rows.len(),
+                cols.len(),
+                rows.name(),
+                cols.name()
+            )));
+        }
+        let m = bsdf::Matrix { cols, rows, data: a.iter().copied().collect() };
+        let c = bsdf::Component { direction: Direction::TransmissionFront, wavelength: Wavelength::Visible, matrix: m };
+        let material = bsdf::Material { name: name.into(), device_type: "Other".into(), ..Default::default() };
+        Ok(Bsdf { any: AnyBsdf::Matrix(BsdfFile { material, components: vec![c] }), notes: Vec::new(), name: name.into(), report: None })
     }
 
     /// Writes the matrix file (whole or not at all). legacy: the paper's form, EPFL bases

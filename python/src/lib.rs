@@ -47,6 +47,16 @@ fn engine_path(py: Python<'_>) -> PyResult<String> {
     })
 }
 
+/// The path of one of the engine's programs (oconv, rtrace, gensky, ...) and the RAYPATH
+/// cfsrad gives it (`.`, yours, the engine's lib/), for running it with subprocess.
+#[pyfunction]
+fn engine_program(py: Python<'_>, name: &str) -> PyResult<(String, String)> {
+    call::interruptible(py, || {
+        let e = cfsrad::engine::Engine::ensure()?;
+        Ok((e.program(name).display().to_string(), e.raypath(&[]).to_string_lossy().into_owned()))
+    })
+}
+
 #[pymodule]
 fn _cfsrad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<Error>())?;
@@ -58,5 +68,6 @@ fn _cfsrad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(reference::reference_direct, m)?)?;
     m.add_function(wrap_pyfunction!(synth, m)?)?;
     m.add_function(wrap_pyfunction!(engine_path, m)?)?;
+    m.add_function(wrap_pyfunction!(engine_program, m)?)?;
     Ok(())
 }

@@ -1,0 +1,107 @@
+"""Type stubs of the cfsrad package (the native module is cfsrad._cfsrad)."""
+
+import os
+from typing import Any, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from . import reference as reference
+
+PathLike = Union[str, os.PathLike[str]]
+__version__: str
+
+class Error(Exception):
+    """Every failure of a cfsrad call; the message is the command line's (`file:line: what`)."""
+
+class Basis:
+    """An angle basis: patch centres (BSDF frame) and projected solid angles."""
+
+    def __init__(self, name: str) -> None:
+        """kf, kh, kq, tregenza, 5deg, or a full name such as "LBNL/Klems Full"."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def directions(self) -> npt.NDArray[np.float64]:
+        """(n, 3): each patch's centre direction, unit vectors in the BSDF frame (z > 0)."""
+    @property
+    def angles(self) -> npt.NDArray[np.float64]:
+        """(n, 2): each patch's centre (theta, phi) in degrees."""
+    @property
+    def proj_solid_angle(self) -> npt.NDArray[np.float64]:
+        """(n,): each patch's projected solid angle in sr (they add up to pi)."""
+    @property
+    def definition(self) -> list[tuple[float, int]]: ...
+    def patch_of(self, direction: Sequence[float]) -> Optional[int]: ...
+    def __len__(self) -> int: ...
+
+class Bsdf:
+    """A BSDF file (matrix, or tensor tree). matrix()[o, i]: outgoing patch o, incident patch i."""
+
+    @staticmethod
+    def load(path: PathLike) -> Bsdf: ...
+    @staticmethod
+    def from_matrix(matrix: npt.ArrayLike, basis_in: str, basis_out: Optional[str] = None, name: str = "matrix") -> Bsdf:
+        """A transmission-front BSDF from an array (outgoing patches, incident patches) in 1/sr."""
+    def save(self, path: PathLike, legacy: bool = False) -> None: ...
+    def matrix(self, block: str = "tf", wavelength: str = "visible") -> npt.NDArray[np.float64]:
+        """Shape (len(basis_out), len(basis_in)); values are BTDF in 1/sr."""
+    @property
+    def basis_in(self) -> Basis: ...
+    @property
+    def basis_out(self) -> Basis: ...
+    @property
+    def blocks(self) -> list[tuple[str, str]]: ...
+    @property
+    def material(self) -> dict[str, Any]: ...
+    @property
+    def report(self) -> Optional[dict[str, Any]]: ...
+    @property
+    def notes(self) -> list[str]: ...
+    @property
+    def is_tree(self) -> bool: ...
+    def check(self, tolerance: float = 1e-3, clamp_negative: bool = False) -> dict[str, Any]:
+        """The dict `cfsrad check FILE --json` prints."""
+    def rebin(self, basis: str, rows: Optional[str] = None) -> Bsdf: ...
+
+class Model:
+    """Your building: Radiance files, windows (plain or CFS), grids, views, site."""
+
+    @staticmethod
+    def load(path: PathLike) -> Model: ...
+    def check(self) -> dict[str, Any]: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def path(self) -> str: ...
+    @property
+    def units(self) -> Optional[str]: ...
+    @property
+    def windows(self) -> list[dict[str, Any]]: ...
+    @property
+    def grids(self) -> list[str]: ...
+    @property
+    def views(self) -> list[str]: ...
+    @property
+    def site(self) -> dict[str, Any]: ...
+    @property
+    def warnings(self) -> list[str]: ...
+    def sensors(self, grid: str) -> npt.NDArray[np.float64]:
+        """(n, 6): x y z dx dy dz in model units."""
+
+def convert(
+    paths: Sequence[PathLike], basis: str = "epfl", clamp_negative: bool = False, material: Optional[str] = None
+) -> Bsdf:
+    """IEA 21 files -> BSDF matrix; basis: "epfl" (145 x 1297), "tregenza", "klems-full"."""
+
+def mkillum(octree: PathLike, rad: Union[PathLike, str, Sequence[PathLike]], options: Sequence[str] = ...) -> str:
+    """The drop-in mkillum; returns the scene text it writes to standard output."""
+
+def synth(kind: str, out: PathLike, tau: Optional[float] = None, sigma: Optional[float] = None, sym: int = 0) -> list[str]:
+    """A synthetic IEA 21 data set (lambert, clear, redirect, lumitop) written into `out`."""
+
+def engine_path() -> str:
+    """The Radiance engine's directory, found or installed as `cfsrad engine path` does."""
+
+def engine_program(name: str) -> tuple[str, str]:
+    """(path of the engine's program `name`, the RAYPATH cfsrad runs it with)."""
