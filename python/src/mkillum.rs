@@ -6,7 +6,7 @@
 
 use crate::Error;
 use crate::call::interruptible;
-use cfsrad::mkillum::{self, Invocation};
+use cfsrad::mkillum::{self as lib, Invocation};
 use pyo3::prelude::*;
 use std::io::{Read, Seek, Write};
 use std::path::PathBuf;
@@ -29,12 +29,12 @@ pub fn mkillum(py: Python<'_>, octree: PathBuf, rad: &Bound<'_, PyAny>, options:
     argv.push("<".into());
     argv.extend(inputs.iter().map(|p| p.display().to_string()));
     let shown = text_dir.path().join("input.rad").display().to_string();
-    let (code, out, err) = capture(py, || match mkillum::parse_command_line(&argv) {
+    let (code, out, err) = capture(py, || match lib::parse_command_line(&argv) {
         Invocation::Upstream(a) => {
             let e = cfsrad::engine::Engine::ensure()?;
-            Ok(mkillum::upstream::run_whole(e, &a, None)?)
+            Ok(lib::upstream::run_whole(e, &a, None)?)
         }
-        Invocation::Run(a) => Ok(mkillum::run(&a)?.exit_code),
+        Invocation::Run(a) => Ok(lib::run(&a)?.exit_code),
     })?;
     let err = err.replace(&shown, "(text)");
     if !err.is_empty() {

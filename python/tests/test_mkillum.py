@@ -61,8 +61,11 @@ def test_an_mkillum_error_raises_with_file_and_line(tmp_path, redirect_set, monk
     d = work_dir(tmp_path, redirect_set, 100)
     (d / "bad.rad").write_text("#@mkillum d=nowhere.xml\nvoid polygon win\n0\n0\n12 0 0 1  1 0 1  1 0 2  0 0 2\n")
     monkeypatch.chdir(d)
-    with pytest.raises(cfsrad.Error, match=r"bad\.rad:\d+: .*nowhere\.xml"):
+    with pytest.raises(cfsrad.Error, match=r"bad\.rad, line 2: .*nowhere\.xml") as e:
         cfsrad.mkillum("scene.oct", "bad.rad", ["-ab", "0"])
+    # The program's message, word for word (mkillum says "file, line N" as upstream does).
+    r = subprocess.run([mkillum_bin(), "-ab", "0", "scene.oct", "<", "bad.rad"], cwd=d, capture_output=True, text=True)
+    assert r.returncode == 1 and r.stderr.strip() == f"mkillum: fatal - {e.value}"
     assert sorted(p.name for p in d.iterdir()) == ["bad.rad", "in.rad", "scene.oct", "sky.rad", "w.xml"]
 
 

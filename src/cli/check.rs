@@ -137,7 +137,7 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
     if args.json {
         println!("{}", to_json(&args.file.display().to_string(), &c));
     } else {
-        for t in &trees {
+        for t in trees {
             println!(
                 "Tensor tree ({}-D) '{}': {} leaves; hemispherical over a fine grid of incidences: max {:.4} (theta {:.1}), min {:.4}",
                 t.ndim,
