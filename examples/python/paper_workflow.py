@@ -8,6 +8,7 @@ The "measurements" are a synthetic Lumitop-like data set (`cfsrad.synth`), so th
 anywhere; point `files` at your own IEA 21 files instead.
 """
 
+import os
 import pathlib
 import subprocess
 
@@ -21,6 +22,7 @@ import cfsrad
 
 out = pathlib.Path("cfsrad-python-example").resolve()
 out.mkdir(exist_ok=True)
+os.chdir(out)  # mkillum finds d= files and writes its data files here, as the program does
 
 # 1. Convert: one IEA 21 file per incidence -> a 145 x 1297 matrix (EPFL bases).
 files = cfsrad.synth("lumitop", out / "measured")
