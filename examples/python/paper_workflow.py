@@ -84,26 +84,28 @@ room = "void plastic white\n0\n0\n5 .6 .6 .6 0 0\n" + "".join([
     quad("facade_r", (3.5, 0, 1.9), (3.5, 0, 2.8), (4, 0, 2.8), (4, 0, 1.9)),
 ])
 (out / "room.rad").write_text(room)
-# The CFS opening: our mkillum computes its light from the BSDF (d=), as in the paper.
-(out / "upper.rad").write_text("#@mkillum i=void c=d d=lumitop.xml s=4000\n"
+# The CFS opening: our mkillum computes its light from the BSDF (d=), as in the paper; l+
+# makes it a light, opaque to the sun's shadow rays (docs/mkillum.md: the sun must not pass twice).
+(out / "upper.rad").write_text("#@mkillum i=void c=d d=lumitop.xml s=4000 l+\n"
                                "void polygon upper\n0\n0\n12 0.5 0.001 1.9  0.5 0.001 2.8  3.5 0.001 2.8  3.5 0.001 1.9\n")
 (out / "open.oct").write_bytes(engine("oconv", "sky.rad", "room.rad"))
 illum = cfsrad.mkillum(out / "open.oct", out / "upper.rad", ["-ab", "1"])
 (out / "upper_illum.rad").write_text(illum)
 (out / "lit.oct").write_bytes(engine("oconv", "sky.rad", "room.rad", "upper_illum.rad"))
 
-# Illuminance on a work plane (rtrace -I), and a picture from the back of the room.
+# Illuminance on a work plane (rtrace -I), and a picture from the back of the room (quick
+# settings: raise -ab and -ad for figures you publish).
 x, y = np.meshgrid(np.arange(0.5, 4, 0.5), np.arange(0.5, 5, 0.5))
 pts = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, 0.8), np.zeros((x.size, 2)), np.ones(x.size)])
-rgb = np.loadtxt(engine("rtrace", "-h", "-I", "-ab", 2, "-ad", 1024, "-lw", 1e-3, "lit.oct",
+rgb = np.loadtxt(engine("rtrace", "-h", "-I", "-ab", 1, "-ad", 512, "-lw", 1e-3, "lit.oct",
                         stdin="\n".join(" ".join(map(str, p)) for p in pts).encode()).decode().splitlines())
 lux = 179 * (0.265 * rgb[:, 0] + 0.670 * rgb[:, 1] + 0.065 * rgb[:, 2])
-hdr = engine("rpict", "-vta", "-vp", 2, 4.8, 1.2, "-vd", 0, -1, 0, "-vh", 180, "-vv", 180, "-x", 300, "-y", 300,
-             "-ab", 2, "-ad", 512, "lit.oct")
+hdr = engine("rpict", "-vta", "-vp", 2, 4.8, 1.2, "-vd", 0, -1, 0, "-vh", 180, "-vv", 180, "-x", 200, "-y", 200,
+             "-ab", 1, "-ad", 256, "lit.oct")
 (out / "moment.hdr").write_bytes(hdr)
 res = engine("getinfo", "-d", stdin=hdr).decode().split()
 h, w = int(res[-3]), int(res[-1])
-pix = np.frombuffer(engine("pvalue", "-h", "-H", "-o", "-b", "-df", stdin=hdr), dtype=np.float64).reshape(h, w)
+pix = np.frombuffer(engine("pvalue", "-h", "-H", "-o", "-b", "-dd", stdin=hdr), dtype=np.float64).reshape(h, w)
 
 fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
 im = ax[0].imshow(lux.reshape(x.shape), origin="lower", extent=[0.25, 3.75, 0.25, 4.75], cmap="viridis")
