@@ -8,6 +8,7 @@ pub mod basis;
 pub mod bench;
 pub mod bsdf;
 pub mod cli;
+pub mod cluster;
 pub mod engine;
 pub mod demo;
 pub mod fsutil;

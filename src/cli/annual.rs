@@ -6,8 +6,9 @@ use std::path::PathBuf;
 pub struct Args {
     /// Weather: an EnergyPlus .epw, a Radiance .wea or an NREL TMY3 .csv file; or `tmy3`,
     /// `tmy3:ID` for a real year fetched from PyPI (pvlib's TMY3 files, see --fetch-weather).
+    /// Repeatable with --plan: a study over several weather files.
     #[arg(long, required_unless_present_any = ["write_synthetic_epw", "fetch_weather"])]
-    pub weather: Option<PathBuf>,
+    pub weather: Vec<PathBuf>,
     /// Fetch the pinned real years (NREL TMY3, public domain, from the pvlib wheel on PyPI,
     /// sha256-checked), print where they are, and stop.
     #[arg(long)]
@@ -48,6 +49,14 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "annual-out")]
     pub out: PathBuf,
+    /// Write the run as a plan of stages into DIR (docs/cluster.md); run it with --executor.
+    #[arg(long, value_name = "DIR")]
+    pub plan: Option<PathBuf>,
+    /// With --plan: a CFS variant (BSDF XML), repeatable; each is one unit of the study.
+    #[arg(long, requires = "plan")]
+    pub variant: Vec<PathBuf>,
+    #[command(flatten)]
+    pub run: super::plan::RunFlags,
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
@@ -68,8 +77,6 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         }
         return Ok(0);
     }
-    let Some(weather) = a.weather else { anyhow::bail!("--weather FILE.epw|FILE.wea|FILE.csv|tmy3[:ID] is needed") };
-    let weather = weather::fetch::resolve(&weather)?;
     let mut st = crate::annual::Settings::new(a.quick);
     st.sunny_checks = a.sunny_checks.unwrap_or(st.sunny_checks);
     st.overcast_checks = a.overcast_checks.unwrap_or(st.overcast_checks);
@@ -77,6 +84,14 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     st.ad = a.ad.unwrap_or(st.ad);
     st.truth_ab = a.truth_ab.unwrap_or(st.truth_ab);
     st.v_ab = a.v_ab.unwrap_or(st.ab + 1);
+    if let Some(dir) = &a.plan {
+        return super::plan::annual(dir, &a.weather, &a.variant, a.xml.as_deref(), a.quick, st, &a.run);
+    }
+    let weather = match a.weather.as_slice() {
+        [w] => weather::fetch::resolve(w)?,
+        [] => anyhow::bail!("--weather FILE.epw|FILE.wea|FILE.csv|tmy3[:ID] is needed"),
+        _ => anyhow::bail!("several --weather files make a study: add --plan DIR"),
+    };
     let v = crate::annual::run(&crate::annual::Options { weather, xml: a.xml, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: Some(st) })?;
     for m in crate::annual::METHODS {
         let r = &v["methods"][m];

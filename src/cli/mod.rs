@@ -6,7 +6,9 @@ pub mod check;
 pub mod convert;
 pub mod demo;
 pub mod engine;
+pub mod plan;
 pub mod rebin;
+pub mod stage;
 pub mod synth;
 
 use clap::{Parser, Subcommand};
@@ -36,6 +38,10 @@ pub enum Command {
     Synth(synth::Args),
     /// A BSDF file (matrix or tensor tree) as a matrix file in one of our bases.
     Rebin(rebin::Args),
+    /// A study's plan of stages (cfsrad annual --plan): run it here or on Slurm, or show it.
+    Plan(plan::Args),
+    /// One stage of a plan (what each executor runs).
+    Stage(stage::Args),
 }
 
 /// Runs `cfsrad`; returns the process exit code.
@@ -51,6 +57,8 @@ pub fn main() -> i32 {
         Command::Convert(a) => convert::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Rebin(a) => rebin::run(a),
+        Command::Plan(a) => plan::run(a),
+        Command::Stage(a) => stage::run(a),
     };
     report(r)
 }
