@@ -1,0 +1,244 @@
+//! A study as a plan of stages, run here and on a one-node Slurm cluster started by the test
+//! (tests/cluster/start.sh: slurm-wlm + munge, a generated slurm.conf in a temp dir), stopped
+//! by its pid files at the end, even on failure. Without sbatch the Slurm test fails in CI
+//! (CI=true) and is skipped elsewhere with a message.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use cfsrad::annual::weather::{self, Site};
+use cfsrad::cluster::plan::{Cost, Plan, Work};
+
+const EXE: &str = env!("CARGO_BIN_EXE_cfsrad");
+
+struct Cluster {
+    dir: tempfile::TempDir,
+    conf: PathBuf,
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        let _ = Command::new(script("stop.sh")).arg(self.dir.path()).status();
+    }
+}
+
+fn script(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cluster").join(name)
+}
+
+fn cluster() -> Option<Cluster> {
+    if Command::new("sbatch").arg("--version").output().is_err() {
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "CI: sbatch is missing (.ci/run installs slurm-wlm and munge)");
+        eprintln!("SKIPPED: Slurm is not installed (apt-get install slurm-wlm munge)");
+        return None;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(script("start.sh")).arg(dir.path()).output().unwrap();
+    let c = Cluster { dir, conf: PathBuf::from(String::from_utf8_lossy(&out.stdout).trim()) };
+    assert!(out.status.success(), "start.sh: {}", String::from_utf8_lossy(&out.stderr));
+    Some(c)
+}
+
+fn cfsrad(args: &[&str], conf: Option<&Path>) -> Output {
+    let mut c = Command::new(EXE);
+    c.args(args);
+    if let Some(p) = conf {
+        c.env("SLURM_CONF", p);
+    }
+    c.output().unwrap()
+}
+
+fn ok(o: Output) -> Output {
+    assert!(o.status.success(), "exit {:?}\n{}", o.status, String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+fn run_json(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap()
+}
+
+fn one_day(dir: &Path, name: &str, day: (u32, u32)) -> PathBuf {
+    let site = Site { name: "Lausanne (synthetic)".into(), latitude: 46.52, longitude_east: 6.57, timezone_hours: 1.0, elevation_m: 400.0 };
+    let p = dir.join(name);
+    std::fs::write(&p, weather::synthetic_epw(&site, &[day])).unwrap();
+    p
+}
+
+/// The small units' settings: a day of weather, no check hours.
+const SMALL: [&str; 11] = ["--quick", "--ab", "3", "--v-ab", "4", "--ad", "1024", "--sunny-checks", "0", "--overcast-checks", "0"];
+
+fn study(plan: &Path, weathers: &[&Path], variants: &[&Path]) -> Vec<String> {
+    let mut a: Vec<String> = vec!["annual".into()];
+    for w in weathers {
+        a.extend(["--weather".into(), w.display().to_string()]);
+    }
+    for v in variants {
+        a.extend(["--variant".into(), v.display().to_string()]);
+    }
+    a.extend(SMALL.iter().map(|s| s.to_string()));
+    a.extend(["--plan".into(), plan.display().to_string()]);
+    a
+}
+
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
+/// Every unit's hourly.csv, byte for byte, and the study's table.
+fn same_results(a: &Path, b: &Path) {
+    let mut n = 0;
+    for u in std::fs::read_dir(a.join("units")).unwrap() {
+        let u = u.unwrap().file_name();
+        for m in cfsrad::annual::METHODS {
+            let f = Path::new("units").join(&u).join(m).join("hourly.csv");
+            let (x, y) = (std::fs::read(a.join(&f)).unwrap(), std::fs::read(b.join(&f)).unwrap());
+            assert!(x == y, "{} differs between {} and {}", f.display(), a.display(), b.display());
+            n += 1;
+        }
+    }
+    assert_eq!(n, 6, "two units of three methods");
+    assert_eq!(std::fs::read(a.join("study.csv")).unwrap(), std::fs::read(b.join("study.csv")).unwrap());
+}
+
+fn wait_running(conf: &Path, id: &str) {
+    let t0 = Instant::now();
+    loop {
+        let o = Command::new("squeue").args(["-h", "-j", id, "-o", "%T"]).env("SLURM_CONF", conf).output().unwrap();
+        if String::from_utf8_lossy(&o.stdout).trim() == "RUNNING" {
+            return;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(300), "job {id} never ran");
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+/// Slurm against local, a job cancelled and resumed, a bad CFS variant: one cluster for all.
+#[test]
+fn study_on_a_one_node_slurm_cluster() {
+    let Some(cl) = cluster() else { return };
+    let conf = Some(cl.conf.as_path());
+    let d = tempfile::tempdir().unwrap();
+    let (w1, w2) = (one_day(d.path(), "spring.epw", (3, 21)), one_day(d.path(), "summer.epw", (6, 21)));
+
+    // Local and Slurm: the same files.
+    let (local, slurm) = (d.path().join("local"), d.path().join("slurm"));
+    ok(cfsrad(&[strs(&study(&local, &[&w1, &w2], &[])), vec!["--executor", "local"]].concat(), None));
+    ok(cfsrad(&[strs(&study(&slurm, &[&w1, &w2], &[])), vec!["--executor", "slurm", "--poll", "0.5"]].concat(), conf));
+    same_results(&local, &slurm);
+    let stamp: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(slurm.join("stamps/unit-leso-spring-demo.json")).unwrap()).unwrap();
+    assert!(stamp["job"].as_str().unwrap().parse::<u64>().is_ok(), "ran as a Slurm job: {stamp}");
+    ok(cfsrad(&["plan", "run", slurm.to_str().unwrap(), "--executor", "slurm", "--resume"], conf));
+    assert_eq!((run_json(&slurm)["ran"].as_u64(), run_json(&slurm)["skipped"].as_u64()), (Some(0), Some(3)));
+
+    // A job cancelled mid-run is reported; --resume redoes it and the summary only.
+    let killed = d.path().join("killed");
+    ok(cfsrad(&strs(&study(&killed, &[&w1, &w2], &[])), None));
+    let mut child = Command::new(EXE).args(["plan", "run", killed.to_str().unwrap(), "--executor", "slurm", "--poll", "0.5"]).env("SLURM_CONF", &cl.conf).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    let jobs = killed.join("jobs.json");
+    let t0 = Instant::now();
+    while !jobs.exists() {
+        assert!(t0.elapsed() < Duration::from_secs(60), "no jobs.json");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let ids: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&jobs).unwrap()).unwrap();
+    let victim = ids["unit-leso-spring-demo"].as_str().unwrap().to_string();
+    wait_running(&cl.conf, &victim);
+    assert!(Command::new("scancel").arg(&victim).env("SLURM_CONF", &cl.conf).status().unwrap().success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "a cancelled job must fail the run: {err}");
+    assert!(err.contains("unit-leso-spring-demo") && err.contains("CANCELLED"), "{err}");
+    let r = run_json(&killed);
+    assert_eq!(r["failed"], serde_json::json!(["unit-leso-spring-demo"]), "{r}");
+    assert_eq!(r["blocked"], serde_json::json!(["summary"]), "{r}");
+    let summer_stamp = std::fs::read(killed.join("stamps/unit-leso-summer-demo.json")).unwrap();
+    ok(cfsrad(&["plan", "run", killed.to_str().unwrap(), "--executor", "slurm", "--resume", "--poll", "0.5"], conf));
+    let r = run_json(&killed);
+    assert_eq!((r["ran"].as_u64(), r["skipped"].as_u64()), (Some(2), Some(1)), "{r}");
+    assert_eq!(std::fs::read(killed.join("stamps/unit-leso-summer-demo.json")).unwrap(), summer_stamp, "the finished unit was redone");
+    same_results(&local, &killed);
+
+    // A bad CFS file in one variant fails the study with that stage's message; the other
+    // variant's outputs remain. The good variant is the demo's sample the first run wrote.
+    let good = d.path().join("good.xml");
+    std::fs::copy(local.join("units/leso-spring-demo/scene/cfs.xml"), &good).unwrap();
+    let bad = d.path().join("broken.xml");
+    std::fs::write(&bad, "<WindowElement><Optical>").unwrap();
+    let failing = d.path().join("failing");
+    let o = cfsrad(&[strs(&study(&failing, &[&w1], &[&good, &bad])), vec!["--executor", "slurm", "--poll", "0.5"]].concat(), conf);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(err.contains("unit-leso-spring-broken") && err.contains("broken.xml"), "{err}");
+    for m in cfsrad::annual::METHODS {
+        assert!(failing.join("units/leso-spring-good").join(m).join("hourly.csv").is_file());
+    }
+    assert!(failing.join("units/leso-spring-good/annual.json").is_file());
+    assert!(!failing.join("units/leso-spring-broken/annual.json").exists());
+    assert!(!failing.join("study.csv").exists(), "a summary of a failed study");
+    let r = run_json(&failing);
+    assert_eq!((r["ran"].as_u64(), r["failed"].as_array().unwrap().len()), (Some(1), 1), "{r}");
+}
+
+/// A plan of command stages: an array of chunks and a stage that waits for all of them.
+fn chunk_plan(dir: &Path) -> Plan {
+    let mut p = Plan::new(dir).unwrap();
+    p.exe = PathBuf::from(EXE);
+    let cost = Cost { cpu_s: 1.0, mem_mb: 50, threads: 1 };
+    let part = Work::Command { program: vec!["sh".into(), "-c".into(), "echo part $CFSRAD_CHUNK > part$CFSRAD_CHUNK.txt".into()] };
+    p.push("parts", part, vec![], vec!["part{chunk}.txt".into()], vec![], cost);
+    p.stages[0].chunks = 3;
+    let join = Work::Command { program: vec!["sh".into(), "-c".into(), "cat part0.txt part1.txt part2.txt > all.txt".into()] };
+    p.push("join", join, vec!["part0.txt".into(), "part1.txt".into(), "part2.txt".into()], vec!["all.txt".into()], vec!["parts".into()], cost);
+    p.write().unwrap();
+    p
+}
+
+#[test]
+fn chunks_resume_and_force_here_and_as_a_job_array() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("local");
+    chunk_plan(&dir);
+    let run = |extra: &[&str], conf: Option<&Path>, dir: &Path| ok(cfsrad(&[&["plan", "run", dir.to_str().unwrap(), "--poll", "0.5"][..], extra].concat(), conf));
+    run(&[], None, &dir);
+    assert_eq!(std::fs::read_to_string(dir.join("all.txt")).unwrap(), "part 0\npart 1\npart 2\n");
+    assert_eq!(run_json(&dir)["ran"], 4);
+    // Ran before: neither flag is an error (no silent reuse, no silent rerun).
+    let o = cfsrad(&["plan", "run", dir.to_str().unwrap()], None);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--resume"));
+    // One chunk's output gone: that chunk and the stage waiting for it run again.
+    std::fs::remove_file(dir.join("part1.txt")).unwrap();
+    run(&["--resume"], None, &dir);
+    assert_eq!((run_json(&dir)["ran"].as_u64(), run_json(&dir)["skipped"].as_u64()), (Some(2), Some(2)));
+    // An input changed: the stage that reads it runs again.
+    std::fs::write(dir.join("part2.txt"), "changed\n").unwrap();
+    run(&["--resume"], None, &dir);
+    assert_eq!((run_json(&dir)["ran"].as_u64(), run_json(&dir)["skipped"].as_u64()), (Some(1), Some(3)));
+    assert_eq!(std::fs::read_to_string(dir.join("all.txt")).unwrap(), "part 0\npart 1\nchanged\n");
+    run(&["--force"], None, &dir);
+    assert_eq!(run_json(&dir)["ran"], 4);
+
+    let Some(cl) = cluster() else { return };
+    let dir = d.path().join("slurm");
+    chunk_plan(&dir);
+    run(&["--executor", "slurm"], Some(&cl.conf), &dir);
+    assert_eq!(std::fs::read_to_string(dir.join("all.txt")).unwrap(), "part 0\npart 1\npart 2\n");
+    let st: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("stamps/parts.2.json")).unwrap()).unwrap();
+    assert!(st["job"].as_str().unwrap().ends_with("_2"), "chunk 2 as array task 2: {st}");
+}
+
+#[test]
+fn bad_plans_say_where_and_what() {
+    let d = tempfile::tempdir().unwrap();
+    let f = d.path().join("plan.json");
+    std::fs::write(&f, "{\"format\": \"cfsrad-plan/1\",\n \"stages\": 3}\n").unwrap();
+    let o = cfsrad(&["plan", "run", d.path().to_str().unwrap()], None);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("plan.json:2:"), "{err}");
+    let mut p = chunk_plan(&d.path().join("cycle"));
+    p.stages[0].after = vec!["join".into()];
+    let e = p.write().unwrap_err();
+    assert!(format!("{e}").contains("depends on itself"), "{e}");
+    let o = cfsrad(&["stage", "run", d.path().join("cycle").to_str().unwrap(), "nope"], None);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no stage named \"nope\""));
+}
