@@ -134,7 +134,7 @@ fn study_on_a_one_node_slurm_cluster() {
     // A job cancelled mid-run is reported; --resume redoes it and the summary only.
     let killed = d.path().join("killed");
     ok(cfsrad(&strs(&study(&killed, &[&w1, &w2], &[])), None));
-    let mut child = Command::new(EXE).args(["plan", "run", killed.to_str().unwrap(), "--executor", "slurm", "--poll", "0.5"]).env("SLURM_CONF", &cl.conf).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    let child = Command::new(EXE).args(["plan", "run", killed.to_str().unwrap(), "--executor", "slurm", "--poll", "0.5"]).env("SLURM_CONF", &cl.conf).stderr(std::process::Stdio::piped()).spawn().unwrap();
     let jobs = killed.join("jobs.json");
     let t0 = Instant::now();
     while !jobs.exists() {
