@@ -4,7 +4,7 @@
 # cores and memory, proctrack/linuxproc, task/none, no cgroups), all state in DIR.
 # Prints the slurm.conf path; clients need SLURM_CONF set to it. Stop with stop.sh DIR.
 set -euo pipefail
-dir=$(cd "${1:?usage: start.sh DIR}" && pwd)
+dir=$(mkdir -p "${1:?usage: start.sh DIR}" && cd "$1" && pwd)
 for p in munged slurmctld slurmd sinfo; do
   command -v "$p" >/dev/null || { echo "start.sh: $p not found (apt-get install slurm-wlm munge)" >&2; exit 2; }
 done
