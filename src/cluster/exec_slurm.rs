@@ -4,7 +4,6 @@
 //! polling `squeue`: a task that left the queue succeeded when it wrote its stamp.
 
 use std::collections::{BTreeMap, HashMap, HashSet};
-use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
@@ -162,7 +161,3 @@ pub fn run(plan: &Plan, tasks: &[Task], o: &RunOptions) -> anyhow::Result<(Vec<F
     Ok((failures, blocked))
 }
 
-/// Is Slurm there (sbatch on PATH)?
-pub fn available() -> bool {
-    Command::new("sbatch").arg("--version").output().is_ok_and(|o| o.status.success()) || Path::new("/usr/bin/sbatch").exists()
-}
