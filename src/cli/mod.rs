@@ -7,8 +7,10 @@ pub mod convert;
 pub mod demo;
 pub mod engine;
 pub mod model;
+pub mod plan;
 pub mod rebin;
 pub mod run;
+pub mod stage;
 pub mod synth;
 
 use clap::{Parser, Subcommand};
@@ -42,6 +44,10 @@ pub enum Command {
     Rebin(rebin::Args),
     /// A model (cfsrad.toml or a honeybee-radiance folder): `cfsrad model check M`.
     Model(model::Args),
+    /// A study's plan of stages (cfsrad annual --plan): run it here or on Slurm, or show it.
+    Plan(plan::Args),
+    /// One stage of a plan (what each executor runs).
+    Stage(stage::Args),
 }
 
 /// Runs `cfsrad`; returns the process exit code.
@@ -59,6 +65,8 @@ pub fn main() -> i32 {
         Command::Synth(a) => synth::run(a),
         Command::Rebin(a) => rebin::run(a),
         Command::Model(a) => model::run(a),
+        Command::Plan(a) => plan::run(a),
+        Command::Stage(a) => stage::run(a),
     };
     report(r)
 }
