@@ -685,3 +685,16 @@ fn front_only_anisotropic_tree_to_klems_agrees_with_bsdf2klems() {
         assert!(mean < 0.025 && num / den < 0.06, "{}: {mean} {}", dir.as_str(), num / den);
     }
 }
+
+/// A one-sided tree's other transmission block is made by reciprocity (as Radiance does):
+/// mkillum must not warn that the two blocks disagree (issue 23).
+#[test]
+fn mkillum_does_not_warn_about_a_block_it_derived_from_a_one_sided_tree() {
+    let d = tempfile::tempdir().unwrap();
+    make_tree(d.path(), "one.xml", false, 4);
+    let out = mkillum_window(d.path(), "one.xml");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("tensor tree"), "the tree note is still said: {err}");
+    assert!(!err.contains("disagree") && !err.contains("different answer"), "{err}");
+}

@@ -416,9 +416,13 @@ impl<'a> Mkillum<'a> {
         for n in notes {
             self.warn(&format!("{origin}: BSDF file {name}: {n}"));
         }
+        // A one-sided tree gets its other transmission block from reciprocity: not the user's
+        // data, so no warning that the two disagree.
+        let mut both_given = true;
         let f = match any {
             bsdf::AnyBsdf::Matrix(f) => f,
             bsdf::AnyBsdf::Tree(t) => {
+                both_given = t.block(Direction::TransmissionFront).is_some() && t.block(Direction::TransmissionBack).is_some();
                 // Rebinned on the fly; docs/bsdf-files.md has what this costs in resolution.
                 let k = crate::basis::standard(crate::basis::KLEMS_FULL);
                 self.warn(&format!(
@@ -471,6 +475,7 @@ impl<'a> Mkillum<'a> {
                 .clone()
         };
         if !use_back
+            && both_given
             && let Some(d) = bsdf::analysis::block_disagreement(&f).filter(|d| d.significant())
         {
             self.warn(&format!(
