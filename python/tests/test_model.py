@@ -10,7 +10,20 @@ def box_model(d, redirect_set):
     """A 4 x 5 x 3 m room, a façade window at y = 0 whose polygon faces out of the room,
     the redirecting sample as its CFS, a floor grid."""
     (d / "materials.rad").write_text("void plastic white\n0\n0\n5 .6 .6 .6 0 0\n")
-    (d / "room.rad").write_text("!genbox white room 4 5 3 -i | xform -e\n")
+    # The room facing in, its south wall (y = 0) with an opening for the window (x 1..3,
+    # z 1..2): the outer loop, then the hole the other way round, joined by a seam (as
+    # tests/model.rs; a window with no opening behind it gets a warning).
+    def poly(name, pts):
+        return f"white polygon {name}\n0\n0\n{3 * len(pts)} " + " ".join(f"{x} {y} {z}" for x, y, z in pts) + "\n"
+    room = [
+        poly("floor", [(0, 0, 0), (4, 0, 0), (4, 5, 0), (0, 5, 0)]),
+        poly("ceiling", [(0, 0, 3), (0, 5, 3), (4, 5, 3), (4, 0, 3)]),
+        poly("north", [(0, 5, 0), (4, 5, 0), (4, 5, 3), (0, 5, 3)]),
+        poly("west", [(0, 0, 0), (0, 5, 0), (0, 5, 3), (0, 0, 3)]),
+        poly("east", [(4, 0, 0), (4, 0, 3), (4, 5, 3), (4, 5, 0)]),
+        poly("south", [(0, 0, 0), (0, 0, 3), (4, 0, 3), (4, 0, 0), (1, 0, 1), (3, 0, 1), (3, 0, 2), (1, 0, 2), (1, 0, 1), (4, 0, 0)]),
+    ]
+    (d / "room.rad").write_text("".join(room))
     (d / "win.rad").write_text("void polygon win\n0\n0\n12 1 0.001 1  3 0.001 1  3 0.001 2  1 0.001 2\n")
     (d / "floor.rad").write_text("void polygon f\n0\n0\n12 0 0 0 4 0 0 4 5 0 0 5 0\n")
     cfsrad.convert(redirect_set, basis="klems-full").save(d / "cfs.xml")
