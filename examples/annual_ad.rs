@@ -11,7 +11,7 @@ fn main() -> anyhow::Result<()> {
     let mut st = cfsrad::annual::Settings::new(true);
     st.ad = ad;
     let out = std::env::temp_dir().join(format!("annual-ad{ad}"));
-    let v = cfsrad::annual::run(&cfsrad::annual::Options { weather, xml: None, quick: true, out, bench: false, settings: Some(st) })?;
+    let v = cfsrad::annual::run(&cfsrad::annual::Options { weather, model: None, xml: None, variants: vec![], quick: true, out, bench: false, settings: Some(st) })?;
     for c in v["check_hours"].as_array().into_iter().flatten() {
         let r = |m: &str| c["rmse_rel"][m].as_f64().unwrap_or(f64::NAN) * 100.0;
         println!("{}/{} {}h truth {:.0} lx: cfsrad {:.1} %, five-phase {:.1} %, three-phase {:.1} %", c["month"], c["day"], c["hour"], c["truth_mean_lux"].as_f64().unwrap_or(0.0), r("cfsrad"), r("five-phase"), r("three-phase"));

@@ -32,12 +32,12 @@ pub fn synth_matrix(kind: Kind, params: &SynthParams, noise: Option<(u64, f64, f
         let data = synth::samples(kind, params, inc.theta1, inc.phi1)?;
         let mut t = format!("#theta_1: {}\n#phi_1: {}\n#Isym = 0\n", inc.theta1, inc.phi1);
         for (p2, t2, mut v) in data {
-            if let Some((_, rel, add)) = noise {
-                if t2 < 110.0 {
-                    let g1: f64 = gauss(&mut rng);
-                    let g2: f64 = gauss(&mut rng);
-                    v = v * (1.0 + rel * g1) + add * tau / std::f64::consts::PI * g2;
-                }
+            if let Some((_, rel, add)) = noise
+                && t2 < 110.0
+            {
+                let g1: f64 = gauss(&mut rng);
+                let g2: f64 = gauss(&mut rng);
+                v = v * (1.0 + rel * g1) + add * tau / std::f64::consts::PI * g2;
             }
             let _ = writeln!(t, "{p2}\t{t2}\t{v:e}");
         }
@@ -95,8 +95,8 @@ pub fn smear(suns: &[(f64, f64)]) -> anyhow::Result<Vec<SmearRow>> {
                 let Some(col) = m.cols.patch_of(prop) else { continue };
                 let mut c = [0.0; 3];
                 let (mut tot, mut s2, mut w5) = (0.0, 0.0, 0.0);
-                for o in 0..m.nout() {
-                    let fl = m.get(o, col).max(0.0) * omega[o];
+                for (o, &om) in omega.iter().enumerate().take(m.nout()) {
+                    let fl = m.get(o, col).max(0.0) * om;
                     if fl == 0.0 {
                         continue;
                     }
@@ -105,8 +105,8 @@ pub fn smear(suns: &[(f64, f64)]) -> anyhow::Result<Vec<SmearRow>> {
                         let d = m.rows.sample(o, ((k / 4) as f64 + 0.5) / 4.0, ((k % 4) as f64 + 0.5) / 4.0);
                         let a = angle(d, axis);
                         let f = fl / 16.0;
-                        for j in 0..3 {
-                            c[j] += f * d[j];
+                        for (cj, dj) in c.iter_mut().zip(d) {
+                            *cj += f * dj;
                         }
                         tot += f;
                         s2 += f * a * a;
@@ -199,13 +199,7 @@ pub fn sweep(
     let grid = Grid::work_plane(&room, 0.8, spacing, 0.5);
     let ceiling = Grid::ceiling(&room, spacing, 0.5);
     let ab0 = RenderOptions { ab: Some(0), ..Default::default() };
-    let sky_text = |az: f64| -> anyhow::Result<String> {
-        let o = crate::radiance::Run::new(ctx.engine, "gensky")
-            .args(["-ang".to_string(), alt.to_string(), az.to_string(), "+s".to_string()])
-            .output(None)?;
-        let sky = crate::radiance::gensky::parse_sky(String::from_utf8_lossy(&o.stdout).into_owned());
-        Ok(Scene::sky_text(&sky))
-    };
+    let sky_text = |az: f64| sweep_sky(ctx, alt, az);
     // the scene without the CFS, per azimuth
     let mut closed: Vec<Vec<f64>> = Vec::new();
     let mut closed_c: Vec<Vec<f64>> = Vec::new();
@@ -253,23 +247,8 @@ pub fn sweep(
             let _ = std::fs::remove_dir_all(&dir);
             progress();
         }
-        let jumps = |vals: &[Vec<f64>]| {
-            let (mut jump, mut mjump, mut at) = (0.0f64, 0.0f64, f64::NAN);
-            for k in 1..vals.len() {
-                let peak = vals[k - 1].iter().chain(&vals[k]).fold(0.0f64, |a, b| a.max(*b));
-                let j = vals[k].iter().zip(&vals[k - 1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / peak.max(1e-9);
-                let (m1, m0) = (super::metrics::mean(&vals[k]), super::metrics::mean(&vals[k - 1]));
-                let mj = (m1 - m0).abs() / m0.abs().max(1e-9);
-                if j > jump {
-                    jump = j;
-                    at = 0.5 * (azimuths[k] + azimuths[k - 1]);
-                }
-                mjump = mjump.max(mj);
-            }
-            (jump, mjump, at)
-        };
-        let (jump, mjump, at) = jumps(&vals);
-        let (cjump, _, cat) = jumps(&cvals);
+        let (jump, mjump, at) = jumps(&vals, azimuths);
+        let (cjump, _, cat) = jumps(&cvals, azimuths);
         out.push(SweepSeries {
             ceiling_max_jump_rel: cjump,
             ceiling_at_deg: cat,
@@ -285,6 +264,33 @@ pub fn sweep(
         });
     }
     Ok(out)
+}
+
+/// `gensky -ang ALT AZ +s` as scene text.
+fn sweep_sky(ctx: &Ctx, alt: f64, az: f64) -> anyhow::Result<String> {
+    let o = crate::radiance::Run::new(ctx.engine, "gensky")
+        .args(["-ang".to_string(), alt.to_string(), az.to_string(), "+s".to_string()])
+        .output(None)?;
+    let sky = crate::radiance::gensky::parse_sky(String::from_utf8_lossy(&o.stdout).into_owned());
+    Ok(Scene::sky_text(&sky))
+}
+
+/// The largest jump of any sensor between consecutive azimuths (relative to the peak of the
+/// two), where it is, and the largest relative change of the mean.
+fn jumps(vals: &[Vec<f64>], azimuths: &[f64]) -> (f64, f64, f64) {
+    let (mut jump, mut mjump, mut at) = (0.0f64, 0.0f64, f64::NAN);
+    for k in 1..vals.len() {
+        let peak = vals[k - 1].iter().chain(&vals[k]).fold(0.0f64, |a, b| a.max(*b));
+        let j = vals[k].iter().zip(&vals[k - 1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / peak.max(1e-9);
+        let (m1, m0) = (super::metrics::mean(&vals[k]), super::metrics::mean(&vals[k - 1]));
+        let mj = (m1 - m0).abs() / m0.abs().max(1e-9);
+        if j > jump {
+            jump = j;
+            at = 0.5 * (azimuths[k] + azimuths[k - 1]);
+        }
+        mjump = mjump.max(mj);
+    }
+    (jump, mjump, at)
 }
 
 #[derive(Debug, Clone, Serialize)]

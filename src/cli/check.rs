@@ -23,6 +23,10 @@ pub struct Args {
     pub tolerance: f64,
 }
 
+/// Directions per side of the Shirley–Chiu square for a tree's reciprocity table (48² × 48²
+/// pairs: the average settles to a few hundredths of a point, docs/bsdf-files.md).
+const TREE_PAIR_GRID: usize = 48;
+
 /// What `check` says about a tensor-tree block, computed on the tree itself.
 struct TreeInfo {
     direction: bsdf::Direction,
@@ -34,13 +38,36 @@ struct TreeInfo {
     max_theta: f64,
 }
 
-pub fn run(args: Args) -> anyhow::Result<i32> {
-    let (any, mut notes) =
-        bsdf::read_any(&args.file).with_context(|| format!("cannot load BSDF {}", args.file.display()))?;
+/// Everything `check` reports on a file, computed once for the text and the JSON.
+pub struct Checked {
+    file: bsdf::BsdfFile,
+    trees: Vec<TreeInfo>,
+    notes: Vec<String>,
+    reports: Vec<analysis::Report>,
+    recip: analysis::FileReciprocity,
+    disagreement: Option<analysis::BlockDisagreement>,
+    /// Whether the file itself holds both transmission blocks (a one-sided tree does not).
+    both_given: bool,
+}
+
+impl Checked {
+    /// Whether some component transmits or reflects more than it receives (exit status 2).
+    pub fn energy_violated(&self) -> bool {
+        self.reports.iter().any(|r| !r.energy_violations.is_empty())
+    }
+}
+
+/// Analyses a loaded file (`notes`: what the reader left out). The library side of `check`.
+pub fn analyse(any: bsdf::AnyBsdf, mut notes: Vec<String>, tolerance: f64, clamp_negative: bool) -> Checked {
     let mut trees = Vec::new();
+    let mut tree_recip = None;
+    // Whether the file itself holds both transmission blocks (a one-sided tree does not).
+    let mut both_given = true;
     let file = match any {
         bsdf::AnyBsdf::Matrix(f) => f,
         bsdf::AnyBsdf::Tree(t) => {
+            tree_recip = Some(analysis::tree_reciprocity(&t, TREE_PAIR_GRID));
+            both_given = t.block(bsdf::Direction::TransmissionFront).is_some() && t.block(bsdf::Direction::TransmissionBack).is_some();
             // Per-incidence figures in Klems Full, from the tree integrated over its patches.
             let k = crate::basis::standard(crate::basis::KLEMS_FULL);
             let (f, more) = t.to_bsdf_file(&k, &k);
@@ -52,63 +79,79 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
             f
         }
     };
+    let opts = analysis::Options { tolerance, clamp_negative };
+    let reports: Vec<analysis::Report> = file.components.iter().map(|c| analysis::analyse(c, &opts)).collect();
+    let recip = tree_recip.unwrap_or_else(|| analysis::file_reciprocity(&file, bsdf::Wavelength::Visible));
+    // A block made from the other by reciprocity (a one-sided tree) is ours, not the user's:
+    // nothing to warn about.
+    let disagreement = analysis::block_disagreement(&file).filter(|_| both_given);
+    Checked { file, trees, notes, reports, recip, disagreement, both_given }
+}
+
+/// The object `cfsrad check --json` prints (`name`: its "file" field).
+pub fn to_json(name: &str, c: &Checked) -> serde_json::Value {
+    let Checked { file, trees, notes, reports, recip, disagreement, .. } = c;
+    let comps: Vec<serde_json::Value> = reports
+        .iter()
+        .map(|r| {
+            serde_json::json!({
+                "direction": r.direction.as_str(),
+                "wavelength": r.wavelength.as_str(),
+                "column_basis": r.column_basis,
+                "row_basis": r.row_basis,
+                "ninc": r.ninc,
+                "nout": r.nout,
+                "hemispherical": r.hemispherical,
+                "max_hemispherical": r.max_hemispherical,
+                "max_at": r.max_at,
+                "min_hemispherical": r.min_hemispherical,
+                "lambertian": r.lambertian,
+                "negative_values": r.negative_values,
+                "most_negative": r.most_negative,
+                "energy_violations": r.energy_violations.iter().map(|(i, t)| serde_json::json!({"column": i, "hemispherical": t})).collect::<Vec<_>>(),
+                "symmetry": r.symmetry.map(stats_json),
+            })
+        })
+        .collect();
+    let m = &file.material;
+    let dis = disagreement.as_ref().map(|d| {
+        serde_json::json!({"uniform_sky_front": d.uniform_front, "uniform_sky_back": d.uniform_back,
+                           "uniform_sky_pct": d.uniform_pct(), "max_abs": d.max_abs, "max_at": d.max_at,
+                           "significant": d.significant()})
+    });
+    serde_json::json!({
+        "file": name,
+        "material": {"name": m.name, "manufacturer": m.manufacturer, "device_type": m.device_type,
+                     "thickness_m": m.thickness, "width_m": m.width, "height_m": m.height},
+        "components": comps,
+        "reciprocity": {
+            "method": if trees.is_empty() { "patch pairs" } else { "tree direction pairs" },
+            "transmission": recip.transmission.map(stats_json),
+            "reflection_front": recip.reflection_front.map(stats_json),
+            "reflection_back": recip.reflection_back.map(stats_json),
+        },
+        "transmission_blocks": dis,
+        "tensor_tree": (!trees.is_empty()).then(|| trees.iter().map(|t| serde_json::json!({
+            "direction": t.direction.as_str(), "ndim": t.ndim, "leaves": t.leaves,
+            "max_hemispherical": t.max, "min_hemispherical": t.min, "max_at_theta": t.max_theta,
+        })).collect::<Vec<_>>()),
+        "notes": notes,
+    })
+}
+
+pub fn run(args: Args) -> anyhow::Result<i32> {
+    let (any, notes) =
+        bsdf::read_any(&args.file).with_context(|| format!("cannot load BSDF {}", args.file.display()))?;
     for n in &notes {
         eprintln!("cfsrad: note: {}: {n}", args.file.display());
     }
-    let opts = analysis::Options { tolerance: args.tolerance, clamp_negative: args.clamp_negative };
-    let reports: Vec<analysis::Report> = file.components.iter().map(|c| analysis::analyse(c, &opts)).collect();
-    let bad = reports.iter().any(|r| !r.energy_violations.is_empty());
-    let recip = analysis::file_reciprocity(&file, bsdf::Wavelength::Visible);
-    let disagreement = analysis::block_disagreement(&file);
+    let c = analyse(any, notes, args.tolerance, args.clamp_negative);
+    let Checked { file, trees, reports, recip, disagreement, .. } = &c;
+    let bad = c.energy_violated();
     if args.json {
-        let comps: Vec<serde_json::Value> = reports
-            .iter()
-            .map(|r| {
-                serde_json::json!({
-                    "direction": r.direction.as_str(),
-                    "wavelength": r.wavelength.as_str(),
-                    "column_basis": r.column_basis,
-                    "row_basis": r.row_basis,
-                    "ninc": r.ninc,
-                    "nout": r.nout,
-                    "hemispherical": r.hemispherical,
-                    "max_hemispherical": r.max_hemispherical,
-                    "max_at": r.max_at,
-                    "min_hemispherical": r.min_hemispherical,
-                    "lambertian": r.lambertian,
-                    "negative_values": r.negative_values,
-                    "most_negative": r.most_negative,
-                    "energy_violations": r.energy_violations.iter().map(|(i, t)| serde_json::json!({"column": i, "hemispherical": t})).collect::<Vec<_>>(),
-                    "symmetry": r.symmetry.map(stats_json),
-                })
-            })
-            .collect();
-        let m = &file.material;
-        let dis = disagreement.as_ref().map(|d| {
-            serde_json::json!({"uniform_sky_front": d.uniform_front, "uniform_sky_back": d.uniform_back,
-                               "uniform_sky_pct": d.uniform_pct(), "max_abs": d.max_abs, "max_at": d.max_at,
-                               "significant": d.significant()})
-        });
-        let out = serde_json::json!({
-            "file": args.file.display().to_string(),
-            "material": {"name": m.name, "manufacturer": m.manufacturer, "device_type": m.device_type,
-                         "thickness_m": m.thickness, "width_m": m.width, "height_m": m.height},
-            "components": comps,
-            "reciprocity": {
-                "transmission": recip.transmission.map(stats_json),
-                "reflection_front": recip.reflection_front.map(stats_json),
-                "reflection_back": recip.reflection_back.map(stats_json),
-            },
-            "transmission_blocks": dis,
-            "tensor_tree": (!trees.is_empty()).then(|| trees.iter().map(|t| serde_json::json!({
-                "direction": t.direction.as_str(), "ndim": t.ndim, "leaves": t.leaves,
-                "max_hemispherical": t.max, "min_hemispherical": t.min, "max_at_theta": t.max_theta,
-            })).collect::<Vec<_>>()),
-            "notes": notes,
-        });
-        println!("{out}");
+        println!("{}", to_json(&args.file.display().to_string(), &c));
     } else {
-        for t in &trees {
+        for t in trees {
             println!(
                 "Tensor tree ({}-D) '{}': {} leaves; hemispherical over a fine grid of incidences: max {:.4} (theta {:.1}), min {:.4}",
                 t.ndim,
@@ -122,8 +165,14 @@ pub fn run(args: Args) -> anyhow::Result<i32> {
         if !trees.is_empty() {
             println!("(the blocks below are the trees integrated over LBNL/Klems Full patches)");
         }
-        print_text(&args, &file, &reports);
-        print_reciprocity(&recip);
+        print_text(&args, file, reports);
+        print_reciprocity(recip);
+        if !trees.is_empty() {
+            println!("(tensor tree: the table is computed on the trees, {TREE_PAIR_GRID}^2 x {TREE_PAIR_GRID}^2 direction pairs; checkBSDF samples its own)");
+            if !c.both_given {
+                println!("(one transmission tree: the other block is made from it by reciprocity, so transmission is not compared, as checkBSDF)");
+            }
+        }
     }
     if let Some(d) = disagreement.as_ref().filter(|d| d.significant()) {
         let cols = &file.component(bsdf::Direction::TransmissionFront, bsdf::Wavelength::Visible).unwrap().matrix.cols;
@@ -164,7 +213,7 @@ fn print_text(args: &Args, file: &bsdf::BsdfFile, reports: &[analysis::Report]) 
             "  hemispherical {what}: max {:.4} (column {}, centre theta {t:.1} phi {p:.1}), min {:.4}",
             r.max_hemispherical, r.max_at, r.min_hemispherical
         );
-        println!("  Lambertian part (pi x smallest value, as checkBSDF): {:.4}", r.lambertian);
+        println!("  Lambertian part (as checkBSDF: pi x smallest value, 0 below 1 %): {:.4}", r.lambertian);
         if r.negative_values > 0 {
             println!(
                 "  negative values: {} (most negative {}){}",
@@ -204,6 +253,7 @@ fn print_reciprocity(r: &analysis::FileReciprocity) {
         ("Exterior Refl", r.reflection_front),
         ("Transmission", r.transmission),
     ] {
+        // checkBSDF prints "0" where no pair counts (a missing block included).
         match x {
             Some(x) if x.pairs > 0 => println!("{label}\t{:5.1}\t{:5.1}\t{:5.1}", x.min_pct, x.avg_pct, x.max_pct),
             _ => println!("{label}\t  0\t  0\t  0"),

@@ -6,7 +6,11 @@ pub mod check;
 pub mod convert;
 pub mod demo;
 pub mod engine;
+pub mod model;
+pub mod plan;
 pub mod rebin;
+pub mod run;
+pub mod stage;
 pub mod synth;
 
 use clap::{Parser, Subcommand};
@@ -24,6 +28,8 @@ pub enum Command {
     Demo(demo::Args),
     /// A year of daylight through the CFS from a weather file (EPW or WEA).
     Annual(annual::Args),
+    /// One moment in a model: illuminance at its grids, a picture per view.
+    Run(run::Args),
     /// Find, install or check the upstream Radiance engine.
     Engine(engine::Args),
     /// Measurements against a baseline from the same run.
@@ -36,6 +42,12 @@ pub enum Command {
     Synth(synth::Args),
     /// A BSDF file (matrix or tensor tree) as a matrix file in one of our bases.
     Rebin(rebin::Args),
+    /// A model (cfsrad.toml or a honeybee-radiance folder): `cfsrad model check M`.
+    Model(model::Args),
+    /// A study's plan of stages (cfsrad annual --plan): run it here or on Slurm, or show it.
+    Plan(plan::Args),
+    /// One stage of a plan (what each executor runs).
+    Stage(stage::Args),
 }
 
 /// Runs `cfsrad`; returns the process exit code.
@@ -45,12 +57,16 @@ pub fn main() -> i32 {
     let r = match cli.command {
         Command::Demo(a) => demo::run(a),
         Command::Annual(a) => annual::run(a),
+        Command::Run(a) => run::run(a),
         Command::Engine(a) => engine::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Check(a) => check::run(a),
         Command::Convert(a) => convert::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Rebin(a) => rebin::run(a),
+        Command::Model(a) => model::run(a),
+        Command::Plan(a) => plan::run(a),
+        Command::Stage(a) => stage::run(a),
     };
     report(r)
 }
@@ -73,13 +89,19 @@ pub fn report(r: anyhow::Result<i32>) -> i32 {
 /// `PROG: message`, then each cause that the lines before do not already say (a typed
 /// error often shows its source in its own message).
 pub fn print_error(prog: &str, e: &anyhow::Error) {
+    eprintln!("{prog}: {}", error_message(e));
+}
+
+/// The message [`print_error`] prints after `PROG: ` (the causes on lines of their own).
+pub fn error_message(e: &anyhow::Error) -> String {
     let mut said = e.to_string();
-    eprintln!("{prog}: {said}");
+    let mut text = said.clone();
     for cause in e.chain().skip(1) {
         let c = cause.to_string();
         if !said.contains(&c) {
-            eprintln!("  caused by: {c}");
+            text.push_str(&format!("\n  caused by: {c}"));
             said.push_str(&c);
         }
     }
+    text
 }
