@@ -311,6 +311,40 @@ fn two_identical_cfs_windows_give_twice_one_windows_light() {
 /// Per-sensor tolerance between runs of the same light (see the test's figure line).
 const TWO_WINDOWS_TOL: f64 = 0.01;
 
+/// A façade and a roof window under a sky that is bright only around the south at 45°: each
+/// window's outgoing light is its own (non-uniform) distribution, written by mkillum into
+/// data files that every illum finds by name on the search path. Both windows together
+/// must give the sum of each alone (before the files were named after their window, the
+/// roof read the façade's `illumG.dat`).
+#[test]
+fn a_facade_and_a_roof_window_of_different_light_add_up() {
+    let roof: [f64; 4] = [1.5, 2.5, 3.0, 4.0];
+    let rect = |h: &[f64; 4]| vec![[h[0], h[2], 3.0], [h[1], h[2], 3.0], [h[1], h[3], 3.0], [h[0], h[3], 3.0]];
+    let mut runs = Vec::new();
+    for (f, r) in [(true, false), (false, true), (true, true)] {
+        let d = tempfile::tempdir().unwrap();
+        let (fh, rh): (Vec<[f64; 4]>, Vec<[f64; 4]>) = (if f { vec![SOUTH] } else { vec![] }, if r { vec![roof] } else { vec![] });
+        black_room(d.path(), 1.0, &fh, &rh);
+        write(d.path(), "sky.rad", "void glow south_glow\n0\n0\n4 1 1 1 0\n\nsouth_glow source south_sky\n0\n0\n4 0 -1 1 90\n");
+        let grids = pts_grid(d.path(), "wp", 1.0, 0.8, [0.0, 0.0, 1.0]);
+        let mut ws: Vec<WindowSpec> = Vec::new();
+        if f {
+            ws.push(("south", vec![facade_rect(SOUTH, true)], "+Z"));
+        }
+        if r {
+            ws.push(("roof", vec![rect(&roof)], "+Y"));
+        }
+        let toml = model_toml(d.path(), "m", 1.0, &ws, &grids, &[]);
+        runs.push(run_model(&toml, &black_room_options()).remove(0).2);
+    }
+    let sum: Vec<f64> = runs[0].iter().zip(&runs[1]).map(|(x, y)| x + y).collect();
+    let (mean, worst) = rel(&runs[2], &sum);
+    let share = runs[1].iter().sum::<f64>() / sum.iter().sum::<f64>();
+    eprintln!("figure façade + roof: both vs each alone mean {:.3} % worst {:.3} % (the roof's share {:.1} %)", 100.0 * mean, 100.0 * worst, 100.0 * share);
+    assert!(share > 0.1 && share < 0.9, "the test needs both windows to matter: the roof's share {share}");
+    assert!(worst < TWO_WINDOWS_TOL, "both windows vs the sum of each alone: worst {:.3} %", 100.0 * worst);
+}
+
 /// An `instance` of an octree made here with oconv.
 fn cabinet(dir: &Path) {
     write(dir, "cabinet.rad", "void plastic cab_black\n0\n0\n5 0 0 0 0 0\n\n!genbox cab_black cab 1 0.6 0.75\n");

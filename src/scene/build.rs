@@ -99,7 +99,7 @@ impl Scene {
         })?;
         for (name, text) in &cfs {
             let t = Instant::now();
-            let input = write(&format!("{name}_cfs.rad"), text)?;
+            let input = write(&format!("{name}_cfs.rad"), &data_names(name, text))?;
             // A fresh directory per window: mkillum never overwrites its data files.
             let wdir = dir.join(format!("mkillum_{name}"));
             if wdir.exists() {
@@ -145,6 +145,14 @@ impl Scene {
         v.extend(self.cfs_inputs.iter().cloned());
         Ok(v)
     }
+}
+
+/// The window's mkillum input with its data files named after it (`f={name}_illum`): the
+/// illum files find their data on the search path, which holds every window's directory, so
+/// two windows' `illumR.dat` would be one file (the first window's) for both.
+fn data_names(name: &str, text: &str) -> String {
+    let base: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    format!("#@mkillum f={base}_illum\n{text}")
 }
 
 /// What a window's illum file says when mkillum wrote nothing for it.
