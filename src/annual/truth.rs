@@ -70,8 +70,13 @@ pub fn sky_text(engine: &Engine, model: &Model, w: &Weather, k: usize) -> anyhow
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
+/// The truth's rtrace. Source sampling finer than rtrace's default (`-ds 0.2`, no jitter),
+/// which judges each fifth of a window at its centre: a CFS's sun lobe seen from a wall
+/// nearby varies across the window, and there the default was +2.8 % on the direct light
+/// (against `reference::direct`'s exact answer) and +12 % on the first bounce at a sensor
+/// 0.6 m from the lobe's spot (tests/annual_model.rs, roof window; docs/annual.md).
 fn render(st: &Settings) -> RenderOptions {
-    RenderOptions { ab: Some(st.truth_ab), ad: Some(st.truth_ad), as_: Some(st.truth_ad / 4), aa: Some(0.0), lw: Some(0.2 / st.truth_ad as f64), uncorrelated: Some(false), ..Default::default() }
+    RenderOptions { ab: Some(st.truth_ab), ad: Some(st.truth_ad), as_: Some(st.truth_ad / 4), aa: Some(0.0), lw: Some(0.2 / st.truth_ad as f64), ds: Some(0.05), dj: Some(0.9), uncorrelated: Some(false), ..Default::default() }
 }
 
 fn lux(engine: &Engine, oct: &Path, cwd: &Path, search: &[PathBuf], sensors: &[[f64; 6]], st: &Settings) -> anyhow::Result<Vec<f64>> {
