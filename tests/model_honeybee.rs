@@ -178,7 +178,9 @@ fn a_folder_written_by_honeybee_radiance_is_a_model() {
     let hbjson = t.path().join("box.hbjson");
     std::fs::write(&hbjson, model_json(&std::fs::read_to_string(&xml).unwrap()).to_string()).unwrap();
     let out = t.path().join("folder");
-    let o = Command::new(&hb).args(["translate", "model-to-rad-folder"]).arg(&hbjson).arg("--folder").arg(&out).output().unwrap();
+    let o = Command::new(&hb).args(["translate", "model-to-rad-folder"]).arg(&hbjson).arg("--folder").arg(&out)
+        // it also writes output_model.hbjson in its working directory: keep that in the temp dir
+        .current_dir(t.path()).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let d = out.join("model");
     assert!(d.join("folder.cfg").is_file(), "honeybee wrote no folder.cfg under {}", out.display());
