@@ -22,6 +22,7 @@ fn rect(m: &str, name: &str, o: [f64; 3], a: [f64; 3], b: [f64; 3]) -> String {
 
 /// A wall `u in [0, lu]`, `v in [0, lv]` (`at(u, v)` in the world) with holes `holes` (u
 /// ranges) in one band `v in [v0, v1]`, as rectangles around them.
+#[allow(clippy::too_many_arguments)]
 fn wall(m: &str, name: &str, at: &dyn Fn(f64, f64) -> [f64; 3], lu: f64, lv: f64, v0: f64, v1: f64, holes: &[(f64, f64)]) -> String {
     let r = |k: &str, u0: f64, u1: f64, a: f64, b: f64| {
         let o = at(u0, a);

@@ -28,12 +28,6 @@ pub fn write(out: &Path, v: &Value, w: &Weather, ctx: &Ctx, years: &[MethodYear]
     let ns = ctx.sensors.len();
     let nh = w.hours.len();
     // Day columns in the order of the file.
-    let mut days: Vec<(u32, u32)> = Vec::new();
-    for h in &w.hours {
-        if days.last() != Some(&(h.month, h.day)) {
-            days.push((h.month, h.day));
-        }
-    }
     let mut h = String::from("<!doctype html><meta charset=\"utf-8\"><title>cfsrad annual</title>\n<style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}.warn{background:#fee;padding:6px}</style>\n");
     h += "<h1>A year of daylight through the CFS</h1>\n";
     let site = &v["site"];
@@ -54,8 +48,21 @@ pub fn write(out: &Path, v: &Value, w: &Weather, ctx: &Ctx, years: &[MethodYear]
         h += &format!("<p>CFS: {}</p>\n", esc(v["cfs"]["description"].as_str().unwrap_or("")));
     }
     h += &model_tables(v);
-    h += "<h2>Metrics and timing</h2>\n<table><tr><th>method</th><th>DA mean %</th><th>sDA %</th><th>UDI mean %</th><th>ASE %</th><th>check-hour RMS (sunny)</th><th>(overcast)</th><th>wall s</th><th>CPU s</th></tr>\n";
     let checks = v["check_hours"].as_array().cloned().unwrap_or_default();
+    h += &metrics_section(v, &checks);
+    h += &year_maps(&fig, w, ns, years)?;
+    h += &da_maps(&fig, w, ctx, years)?;
+    h += &check_section(&fig, &checks)?;
+    h += "<p>Method, assumptions and measured figures: docs/annual.md.</p>\n";
+    crate::fsutil::write_bytes_atomic(&out.join("report.html"), h.as_bytes()).with_context(|| format!("writing {}", out.join("report.html").display()))?;
+    Ok(())
+}
+
+
+/// The metrics and timing table, the time step's speed and the sun sweep.
+fn metrics_section(v: &Value, checks: &[Value]) -> String {
+    let mut h = String::new();
+    h += "<h2>Metrics and timing</h2>\n<table><tr><th>method</th><th>DA mean %</th><th>sDA %</th><th>UDI mean %</th><th>ASE %</th><th>check-hour RMS (sunny)</th><th>(overcast)</th><th>wall s</th><th>CPU s</th></tr>\n";
     let rms = |m: &str, sunny: bool| -> String {
         let e: Vec<f64> = checks.iter().filter(|c| c["sunny"].as_bool() == Some(sunny)).filter_map(|c| c["rmse_rel"][m].as_f64()).collect();
         if e.is_empty() { "–".into() } else { format!("{:.1} %", 100.0 * (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()) }
@@ -93,6 +100,20 @@ pub fn write(out: &Path, v: &Value, w: &Weather, ctx: &Ctx, years: &[MethodYear]
             100.0 * sw["five-phase_max_step"].as_f64().unwrap_or(f64::NAN)
         );
     }
+    h
+}
+
+/// The year as a day × hour map of the mean lux, per method.
+fn year_maps(fig: &Path, w: &Weather, ns: usize, years: &[MethodYear]) -> anyhow::Result<String> {
+    let nh = w.hours.len();
+    // Day columns in the order of the file.
+    let mut days: Vec<(u32, u32)> = Vec::new();
+    for h in &w.hours {
+        if days.last() != Some(&(h.month, h.day)) {
+            days.push((h.month, h.day));
+        }
+    }
+    let mut h = String::new();
     h += "<h2>The year, mean work-plane illuminance (day × hour)</h2>\n";
     for (m, y) in METHODS.iter().zip(years) {
         let mut vals = vec![0.0; days.len() * 24];
@@ -108,6 +129,13 @@ pub fn write(out: &Path, v: &Value, w: &Weather, ctx: &Ctx, years: &[MethodYear]
         write_grid_falsecolor(&fig.join(&name), &gm, &fc).with_context(|| format!("drawing {name}"))?;
         h += &format!("<h3>{m}</h3><img src=\"figures/{name}\">\n");
     }
+    Ok(h)
+}
+
+/// The DA map of each grid (sensors on a square lattice), per method.
+fn da_maps(fig: &Path, w: &Weather, ctx: &Ctx, years: &[MethodYear]) -> anyhow::Result<String> {
+    let nh = w.hours.len();
+    let mut h = String::new();
     h += "<h2>Daylight autonomy (300 lx, 8–18 h), grid by grid</h2>\n";
     for (g, rows) in &ctx.grids {
         let Some((nx, ny, at)) = lattice(&ctx.sensors[rows.clone()]) else {
@@ -128,12 +156,18 @@ pub fn write(out: &Path, v: &Value, w: &Weather, ctx: &Ctx, years: &[MethodYear]
             h += &format!("<img src=\"figures/{name}\" alt=\"{m}\"> ");
         }
     }
+    Ok(h)
+}
+
+/// The check hours' table and chart, and each CFS window's own checks.
+fn check_section(fig: &Path, checks: &[Value]) -> anyhow::Result<String> {
+    let mut h = String::new();
     h += "\n<h2>Check hours</h2>\n<p>Truth: our mkillum on that hour's gendaylit sky, then rtrace (settings in annual.json). Mean work-plane lux and relative RMS error per method.</p>\n<table><tr><th>date</th><th>hour</th><th>sun</th><th>truth lux</th>";
     for m in METHODS {
         h += &format!("<th>{m} lux</th><th>{m} RMS</th>");
     }
     h += "</tr>\n";
-    for c in &checks {
+    for c in checks {
         h += &format!("<tr><td>{}/{}</td><td>{}</td><td>{}</td><td>{}</td>", c["month"], c["day"], c["hour"], if c["sunny"].as_bool() == Some(true) { "yes" } else { "no" }, num(&c["truth_mean_lux"], 0));
         for m in METHODS {
             h += &format!("<td>{}</td><td>{:.1} %</td>", num(&c["mean_lux"][m], 0), 100.0 * c["rmse_rel"][m].as_f64().unwrap_or(f64::NAN));
@@ -142,13 +176,11 @@ pub fn write(out: &Path, v: &Value, w: &Weather, ctx: &Ctx, years: &[MethodYear]
     }
     h += "</table>\n";
     if !checks.is_empty() {
-        check_chart(&fig.join("check_hours.png"), &checks)?;
+        check_chart(&fig.join("check_hours.png"), checks)?;
         h += "<img src=\"figures/check_hours.png\">\n";
     }
-    h += &window_checks(&checks);
-    h += "<p>Method, assumptions and measured figures: docs/annual.md.</p>\n";
-    crate::fsutil::write_bytes_atomic(&out.join("report.html"), h.as_bytes()).with_context(|| format!("writing {}", out.join("report.html").display()))?;
-    Ok(())
+    h += &window_checks(checks);
+    Ok(h)
 }
 
 /// Each method's sensor values divided by the truth's, the check hours one after another.

@@ -118,7 +118,7 @@ pub fn parse_sun(text: &str) -> Option<Sun> {
     let angle = num(s + 8)?;
     let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     let radiance = 0.265 * rgb[0] + 0.670 * rgb[1] + 0.065 * rgb[2];
-    if !(n > 0.0) || radiance <= 0.0 || d[2] <= 0.0 {
+    if !(n.is_finite() && n > 0.0) || radiance <= 0.0 || d[2] <= 0.0 {
         return None;
     }
     Some(Sun {
@@ -128,13 +128,16 @@ pub fn parse_sun(text: &str) -> Option<Sun> {
     })
 }
 
+/// One thread's suns: (hour, its sun).
+type HourSuns = anyhow::Result<Vec<(usize, Option<Sun>)>>;
+
 /// The sun of every hour (None at night or with no direct light), gendaylit run on two
 /// threads.
 pub fn suns(engine: &Engine, w: &Weather) -> anyhow::Result<Vec<Option<Sun>>> {
     let idx: Vec<usize> = (0..w.hours.len()).filter(|&k| w.hours[k].direct_normal > 0.0).collect();
     let mut out = vec![None; w.hours.len()];
     let chunks: Vec<&[usize]> = idx.chunks(idx.len().div_ceil(2).max(1)).collect();
-    let results: Vec<anyhow::Result<Vec<(usize, Option<Sun>)>>> = std::thread::scope(|sc| {
+    let results: Vec<HourSuns> = std::thread::scope(|sc| {
         let hs: Vec<_> = chunks
             .iter()
             .map(|ch| {

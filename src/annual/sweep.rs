@@ -40,12 +40,12 @@ pub fn max_step(vt: &Mat, frame: &super::dc::Frame, cols: &Basis, suns: &[Sun], 
     let peak: Vec<f32> = (0..v.rows).map(|s| (0..n).map(|k| v.at(s, k)).fold(0.0, f32::max)).collect();
     let top = peak.iter().copied().fold(0.0, f32::max);
     let mut worst = 0f64;
-    for s in 0..v.rows {
-        if peak[s] <= 0.01 * top || peak[s] <= 0.0 {
+    for (s, &p) in peak.iter().enumerate() {
+        if p <= 0.01 * top || p <= 0.0 {
             continue;
         }
         for k in 1..n {
-            worst = worst.max(((v.at(s, k) - v.at(s, k - 1)).abs() / peak[s]) as f64);
+            worst = worst.max(((v.at(s, k) - v.at(s, k - 1)).abs() / p) as f64);
         }
     }
     worst
