@@ -1,5 +1,5 @@
-"""The paper's workflow from Python: measured BTDF files -> BSDF matrix -> check -> one moment
-in a room with a picture -> (a year, once Model.annual is there).
+"""The paper's workflow from Python: measured BTDF files -> BSDF matrix -> check -> a room as a
+model -> one moment with a picture -> (a year, once Model.annual is there).
 
     pip install ./python matplotlib
     python examples/python/paper_workflow.py            # writes into ./cfsrad-python-example/
@@ -8,7 +8,6 @@ The "measurements" are a synthetic Lumitop-like data set (`cfsrad.synth`), so th
 anywhere; point `files` at your own IEA 21 files instead.
 """
 
-import os
 import pathlib
 import subprocess
 
@@ -22,7 +21,6 @@ import cfsrad
 
 out = pathlib.Path("cfsrad-python-example").resolve()
 out.mkdir(exist_ok=True)
-os.chdir(out)  # mkillum finds d= files and writes its data files here, as the program does
 
 # 1. Convert: one IEA 21 file per incidence -> a 145 x 1297 matrix (EPFL bases).
 files = cfsrad.synth("lumitop", out / "measured")
@@ -52,27 +50,16 @@ fig.tight_layout()
 fig.savefig(out / "bsdf.png", dpi=120)
 
 
-# 3. One moment: a 4 x 5 x 3 m room, the CFS in the upper façade, noon at the equinox.
-def engine(name, *args, stdin=None):
-    """Runs one of the Radiance engine's programs (cfsrad installs it on first use)."""
-    exe, raypath = cfsrad.engine_program(name)
-    r = subprocess.run([exe, *map(str, args)], input=stdin, capture_output=True, cwd=out, env={"RAYPATH": raypath, "PATH": str(pathlib.Path(exe).parent)})
-    if r.returncode != 0:
-        raise RuntimeError(f"{name}: {r.stderr.decode()}")
-    return r.stdout
-
-
-(out / "sky.rad").write_bytes(engine("gensky", 3, 21, 12, "+s", "-a", 46.5, "-o", -6.6, "-m", -15)
-                              + b"skyfunc glow sky_glow 0 0 4 1 1 1 0\nsky_glow source sky 0 0 4 0 0 1 180\n"
-                              + b"skyfunc glow ground_glow 0 0 4 1 1 1 0\nground_glow source ground 0 0 4 0 0 -1 180\n")
-
-
+# 3. The room as a model (docs/model.md): a 4 x 5 x 3 m office, the CFS in the upper part
+# of the façade (y = 0, facing south), a work plane at 0.8 m and a view from the back.
 def quad(name, *v):
     return f"white polygon {name}\n0\n0\n12 " + "  ".join(" ".join(map(str, p)) for p in v) + "\n"
 
 
-# Walls, floor and ceiling; the façade (y = 0) has the opening x 0.5..3.5, z 1.9..2.8.
-room = "void plastic white\n0\n0\n5 .6 .6 .6 0 0\n" + "".join([
+# Walls, floor and ceiling facing into the room; the façade has the opening x 0.5..3.5,
+# z 1.9..2.8, which the CFS window fills (cfsrad's mkillum makes it a light source).
+(out / "materials.rad").write_text("void plastic white\n0\n0\n5 .6 .6 .6 0 0\n")
+(out / "room.rad").write_text("".join([
     quad("floor", (0, 0, 0), (4, 0, 0), (4, 5, 0), (0, 5, 0)),
     quad("ceiling", (0, 0, 3), (0, 5, 3), (4, 5, 3), (4, 0, 3)),
     quad("back", (0, 5, 0), (4, 5, 0), (4, 5, 3), (0, 5, 3)),
@@ -82,52 +69,74 @@ room = "void plastic white\n0\n0\n5 .6 .6 .6 0 0\n" + "".join([
     quad("facade_top", (0, 0, 2.8), (0, 0, 3), (4, 0, 3), (4, 0, 2.8)),
     quad("facade_l", (0, 0, 1.9), (0, 0, 2.8), (0.5, 0, 2.8), (0.5, 0, 1.9)),
     quad("facade_r", (3.5, 0, 1.9), (3.5, 0, 2.8), (4, 0, 2.8), (4, 0, 1.9)),
-])
-(out / "room.rad").write_text(room)
-# The CFS opening: our mkillum computes its light from the BSDF (d=), as in the paper; l+
-# makes it a light, opaque to the sun's shadow rays (docs/mkillum.md: the sun must not pass twice).
-(out / "upper.rad").write_text("#@mkillum i=void c=d d=lumitop.xml s=4000 l+\n"
-                               "void polygon upper\n0\n0\n12 0.5 0.001 1.9  0.5 0.001 2.8  3.5 0.001 2.8  3.5 0.001 1.9\n")
-(out / "open.oct").write_bytes(engine("oconv", "sky.rad", "room.rad"))
-illum = cfsrad.mkillum(out / "open.oct", out / "upper.rad", ["-ab", "1"])
-(out / "upper_illum.rad").write_text(illum)
-(out / "lit.oct").write_bytes(engine("oconv", "sky.rad", "room.rad", "upper_illum.rad"))
+]))
+(out / "upper.rad").write_text("void polygon upper\n0\n0\n12 0.5 0.001 1.9  0.5 0.001 2.8  3.5 0.001 2.8  3.5 0.001 1.9\n")
+(out / "floor.rad").write_text("void polygon floor\n0\n0\n12 0 0 0  4 0 0  4 5 0  0 5 0\n")
+(out / "inside.vf").write_text("rvu -vta -vp 2 4.8 1.2 -vd 0 -1 0 -vh 180 -vv 180\n")
+(out / "cfsrad.toml").write_text("""
+[model]
+name = "example"
+units = "m"
+materials = ["materials.rad"]
+scene = ["room.rad"]
 
-# Illuminance on a work plane (rtrace -I), and a picture from the back of the room (quick
-# settings: raise -ab and -ad for figures you publish).
-x, y = np.meshgrid(np.arange(0.5, 4, 0.5), np.arange(0.5, 5, 0.5))
-pts = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, 0.8), np.zeros((x.size, 2)), np.ones(x.size)])
-rgb = np.loadtxt(engine("rtrace", "-h", "-I", "-ab", 1, "-ad", 512, "-lw", 1e-3, "lit.oct",
-                        stdin="\n".join(" ".join(map(str, p)) for p in pts).encode()).decode().splitlines())
-lux = 179 * (0.265 * rgb[:, 0] + 0.670 * rgb[:, 1] + 0.065 * rgb[:, 2])
-hdr = engine("rpict", "-vta", "-vp", 2, 4.8, 1.2, "-vd", 0, -1, 0, "-vh", 180, "-vv", 180, "-x", 200, "-y", 200,
-             "-ab", 1, "-ad", 256, "lit.oct")
-(out / "moment.hdr").write_bytes(hdr)
-res = engine("getinfo", "-d", stdin=hdr).decode().split()
-h, w = int(res[-3]), int(res[-1])
-pix = np.frombuffer(engine("pvalue", "-h", "-H", "-o", "-b", "-dd", stdin=hdr), dtype=np.float64).reshape(h, w)
+[[window]]
+name = "upper"
+file = "upper.rad"
+bsdf = "lumitop.xml"
+
+[[grid]]
+name = "workplane"
+surface = "floor.rad"
+height = 0.8
+spacing = 0.5
+
+[[view]]
+name = "inside"
+file = "inside.vf"
+
+[site]
+latitude = 46.52
+longitude = 6.57
+timezone = 1
+""")
+model = cfsrad.Model.load(out / "cfsrad.toml")
+print(model)
+report = model.check()  # oconv, the window's room side, sensors inside solids, ...
+for w in report["windows"]:
+    print(f"window {w['name']}: {w['area']:.2f} m², room side {w['room_normal']}")
+for warning in report["warnings"]:
+    print("warning:", warning)
+
+# 4. One moment: the equinox noon, clear sky with sun (gensky, the engine's program), the
+# CFS through cfsrad's mkillum. quick=True: small picture, few samples (drop it for figures
+# you publish); out= keeps the files `cfsrad run --out` writes.
+gensky, raypath = cfsrad.engine_program("gensky")
+sky = subprocess.run([gensky, "3", "21", "12", "+s", "-a", "46.52", "-o", "-6.57", "-m", "-15"],
+                     capture_output=True, text=True, check=True, env={"RAYPATH": raypath}).stdout
+sky += ("skyfunc glow sky_glow 0 0 4 1 1 1 0\nsky_glow source sky 0 0 4 0 0 1 180\n"
+        "skyfunc glow ground_glow 0 0 4 1 1 1 0\nground_glow source ground 0 0 4 0 0 -1 180\n")
+moment = model.run(sky=sky, quick=True, out=out / "noon", progress=True)
+print(moment)
+lux, sensors = moment.illuminance["workplane"], moment.sensors["workplane"]
+print(f"work plane: {len(lux)} sensors, {lux.min():.0f} .. {lux.max():.0f} lux, mean {lux.mean():.0f}")
+rgb = moment.pictures["inside"]  # (height, width, 3) radiance, W/(sr m²)
+luminance = 179 * (0.265 * rgb[..., 0] + 0.670 * rgb[..., 1] + 0.065 * rgb[..., 2])
 
 fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
-im = ax[0].imshow(lux.reshape(x.shape), origin="lower", extent=[0.25, 3.75, 0.25, 4.75], cmap="viridis")
-ax[0].set(title="illuminance at 0.8 m (lux), equinox noon", xlabel="x (m)", ylabel="y (m), façade at 0")
-fig.colorbar(im, ax=ax[0])
-ax[1].imshow(np.log10(pix * 179 + 1), cmap="gray")
-ax[1].set(title="the room from the back (log10 luminance)")
+sc = ax[0].scatter(sensors[:, 0], sensors[:, 1], c=lux, marker="s", s=260, cmap="viridis")
+ax[0].set(aspect="equal", title="illuminance at 0.8 m (lux), equinox noon", xlabel="x (m)", ylabel="y (m), façade at 0")
+fig.colorbar(sc, ax=ax[0])
+ax[1].imshow(np.log10(luminance + 1), cmap="gray")
+ax[1].set(title="the room from the back (log10 cd/m²)")
 ax[1].axis("off")
 fig.tight_layout()
 fig.savefig(out / "moment.png", dpi=120)
-print(f"work plane: {lux.min():.0f} .. {lux.max():.0f} lux")
+print("picture:", moment.hdr["inside"], moment.png["inside"])
 
-# 4. A year: the same room as a model (cfsrad.toml), its year of daylight with the sun at
-# its true position, and the metrics.
+# 5. A year: the same model's year of daylight with the sun at its true position, and the
+# metrics (`cfsrad annual --model`, once the bindings have Model.annual).
 if hasattr(cfsrad.Model, "annual"):
-    (out / "grid.pts").write_text("\n".join(" ".join(map(str, p)) for p in pts) + "\n")
-    (out / "cfsrad.toml").write_text(
-        '[model]\nname = "example"\nunits = "m"\nmaterials = []\nscene = ["room.rad"]\n\n'
-        '[[window]]\nname = "upper"\nfile = "upper.rad"\nbsdf = "lumitop.xml"\n\n'
-        '[[grid]]\nname = "workplane"\nfile = "grid.pts"\n')
-    model = cfsrad.Model.load(out / "cfsrad.toml")
-    print(model.check()["windows"])
     year = model.annual("tmy3", quick=True)
     print(year.metrics)
     hourly = year.hourly("cfs", "workplane")  # (hours, sensors), lux
@@ -136,5 +145,5 @@ if hasattr(cfsrad.Model, "annual"):
     ax.set(xlabel="day", ylabel="hour", title="mean work-plane illuminance over the year")
     fig.savefig(out / "year.png", dpi=120)
 else:
-    print("this cfsrad has no Model.annual yet: the year is `cfsrad annual --weather tmy3` for now")
+    print("this cfsrad has no Model.annual yet: the year is `cfsrad annual` for now")
 print("wrote", out)

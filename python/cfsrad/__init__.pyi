@@ -1,7 +1,7 @@
 """Type stubs of the cfsrad package (the native module is cfsrad._cfsrad)."""
 
 import os
-from typing import Any, Optional, Sequence, Union
+from typing import Any, Callable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -64,12 +64,67 @@ class Bsdf:
         """The dict `cfsrad check FILE --json` prints."""
     def rebin(self, basis: str, rows: Optional[str] = None) -> Bsdf: ...
 
+class Moment:
+    """One moment's results (what `Model.run` returns).
+
+    illuminance[grid]: (sensors,) lux; sensors[grid]: (sensors, 6); pictures[view]:
+    (height, width, 3) float32 radiance in W/(sr m2), row 0 at the top. With `out=`, the
+    paths of the files `cfsrad run --out` writes.
+    """
+
+    @property
+    def illuminance(self) -> dict[str, npt.NDArray[np.float64]]:
+        """grid name -> (sensors,) lux, in the grid's order."""
+    @property
+    def sensors(self) -> dict[str, npt.NDArray[np.float64]]:
+        """grid name -> (sensors, 6): x y z dx dy dz in model units."""
+    @property
+    def pictures(self) -> dict[str, npt.NDArray[np.float32]]:
+        """view name -> (height, width, 3) radiance, W/(sr m2), row 0 at the top."""
+    @property
+    def hdr(self) -> dict[str, str]:
+        """view name -> its Radiance HDR file (empty without `out=`)."""
+    @property
+    def png(self) -> dict[str, str]:
+        """view name -> its tone-mapped PNG (empty without `out=`)."""
+    @property
+    def luminance_png(self) -> dict[str, str]:
+        """view name -> its false-colour luminance PNG (empty without `out=`)."""
+    @property
+    def csv(self) -> dict[str, str]:
+        """grid name -> its CSV x,y,z,dx,dy,dz,lux (empty without `out=`)."""
+    @property
+    def results(self) -> dict[str, Any]:
+        """What results.json holds: sky, settings, windows, grids (mean/min/max), warnings, times."""
+    @property
+    def out(self) -> Optional[str]:
+        """The output directory, None when `out=` was not given."""
+    @property
+    def method(self) -> str:
+        """The method run: "mkillum" or "bsdf"."""
+    @property
+    def warnings(self) -> list[str]: ...
+
 class Model:
     """Your building: Radiance files, windows (plain or CFS), grids, views, site."""
 
     @staticmethod
     def load(path: PathLike) -> Model: ...
     def check(self) -> dict[str, Any]: ...
+    def run(
+        self,
+        sky: Union[PathLike, str, None] = None,
+        weather: Optional[PathLike] = None,
+        at: Optional[str] = None,
+        method: str = "mkillum",
+        out: Optional[PathLike] = None,
+        quick: bool = False,
+        variants: Optional[Mapping[str, PathLike]] = None,
+        progress: Union[bool, Callable[[str], Any], None] = None,
+    ) -> Moment:
+        """One moment, as `cfsrad run --model`: sky= a file or Radiance text, or weather= with
+        at="M/D/H"; method "mkillum", "bsdf" or "auto"; out= a directory for the files (None:
+        none kept); progress=True prints each step to stderr, a callable gets each step."""
     @property
     def name(self) -> str: ...
     @property

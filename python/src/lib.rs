@@ -7,6 +7,7 @@ mod call;
 mod mkillum;
 mod model;
 mod reference;
+mod run;
 
 use pyo3::prelude::*;
 use std::path::PathBuf;
@@ -63,6 +64,7 @@ fn _cfsrad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<bsdf::Bsdf>()?;
     m.add_class::<bsdf::Basis>()?;
     m.add_class::<model::Model>()?;
+    m.add_class::<run::Moment>()?;
     m.add_function(wrap_pyfunction!(bsdf::convert, m)?)?;
     m.add_function(wrap_pyfunction!(mkillum::mkillum, m)?)?;
     m.add_function(wrap_pyfunction!(reference::reference_direct, m)?)?;

@@ -13,9 +13,16 @@ use std::sync::Mutex;
 /// its BSDF file), sensor grids, views and site.
 ///
 /// Load one with `Model.load("cfsrad.toml")` (or a directory holding a cfsrad.toml or a
-/// honeybee-radiance folder.cfg). `check()` builds the octree and checks everything the
-/// engine can see: undefined modifiers (with file and line), each window's room side,
-/// sensors outside the model or inside solids, windows no sensor can see.
+/// honeybee-radiance folder.cfg; schema: docs/model.md). `check()` builds the octree and
+/// checks everything the engine can see: undefined modifiers (with file and line), each
+/// window's room side, sensors outside the model or inside solids, windows no sensor can
+/// see. `run(sky=...)` computes one moment (as `cfsrad run --model`): lux at every grid and
+/// a picture per view, as numpy arrays in a `cfsrad.Moment`.
+///
+///     m = cfsrad.Model.load("office/cfsrad.toml")
+///     m.check()["warnings"]
+///     r = m.run(sky="noon.rad", quick=True, progress=True)
+///     r.illuminance["workplane"].mean(), r.pictures["inside"].shape
 #[pyclass(module = "cfsrad", frozen)]
 pub struct Model {
     pub model: Mutex<model::Model>,
@@ -48,6 +55,52 @@ impl Model {
             Ok(model::check::run(&mut m, engine, dir.path())?)
         })?;
         to_py(py, &report)
+    }
+
+    /// Computes one moment, as `cfsrad run --model M` does, and returns a `cfsrad.Moment`:
+    /// the illuminance at every grid (`.illuminance[grid]`, numpy (sensors,), lux) and a
+    /// picture per view (`.pictures[view]`, numpy (height, width, 3) radiance).
+    ///
+    /// sky: a Radiance sky file in the model's axes (sky function, sun, sky and ground
+    /// glows, e.g. gensky's output and the usual glows), or that text itself (a string
+    /// holding a newline). Or weather= (EPW, WEA, TMY3 CSV) with at="MONTH/DAY/HOUR" (the
+    /// file's hour label, 1..24): gendaylit on that hour at the model's site.
+    /// method: "mkillum" (our mkillum makes each CFS window a light source, the default),
+    /// "bsdf" (upstream's BSDF material on the window) or "auto" (mkillum today).
+    /// out: a directory for the run's files (`<grid>.csv`, `<view>.hdr`, `<view>.png`,
+    /// `<view>_luminance.png`, `results.json`, `work/`), written whole at the end or not at
+    /// all, as `cfsrad run --out`; None (the default) keeps no file.
+    /// quick: small pictures and few samples (`cfsrad run --quick`). Every run is `-u-`, so
+    /// the same call gives the same numbers, and the numbers of the command line.
+    /// variants: {window: "other.xml"} gives CFS windows other BSDF files for this run.
+    /// progress: True prints each step to sys.stderr (a line per step, with the elapsed
+    /// time); a callable gets each step's message (a str) as it starts; an exception it
+    /// raises stops the run and is raised from run().
+    ///
+    /// The model is checked first (undefined modifiers located to file:line, each window's
+    /// room side found); every failure raises cfsrad.Error with the command line's message.
+    /// Ctrl-C stops the engine's programs and raises KeyboardInterrupt; nothing partial is
+    /// left in `out` (an earlier run's directory there is kept).
+    #[pyo3(signature = (sky=None, weather=None, at=None, method="mkillum", out=None, quick=false, variants=None, progress=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &self,
+        py: Python<'_>,
+        sky: Option<&Bound<'_, PyAny>>,
+        weather: Option<PathBuf>,
+        at: Option<String>,
+        method: &str,
+        out: Option<PathBuf>,
+        quick: bool,
+        variants: Option<&Bound<'_, PyDict>>,
+        progress: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<crate::run::Moment> {
+        let mut vs = Vec::new();
+        for (k, v) in variants.into_iter().flat_map(|d| d.iter()) {
+            vs.push((k.extract::<String>()?, v.extract::<PathBuf>()?));
+        }
+        let a = crate::run::RunArgs { sky: crate::run::sky_arg(sky)?, weather, at, method: method.to_string(), out, quick, variants: vs };
+        crate::run::run(py, self, a, progress)
     }
 
     /// The model's name ([model] name).

@@ -136,7 +136,7 @@ pub struct Moment {
 /// `progress` is told each step's name before it starts.
 pub fn compute(engine: &Engine, model: &mut Model, sky: &MomentSky, opts: &Options, work: &Path, progress: &dyn Fn(&str)) -> anyhow::Result<Moment> {
     progress("checking the model");
-    let prepared = prepare(engine, model, sky, opts, work)?;
+    let prepared = prepare::prepare_with(engine, model, sky, opts, work, progress)?;
     let mut times: Vec<(String, f64)> = prepared.timings.clone();
     let mut grids = Vec::new();
     for g in &model.grids {

@@ -85,6 +85,12 @@ fn pr_args(pr: &super::Prepared, o: &crate::radiance::RenderOptions) -> String {
 /// Runs the moment and writes it to `out`: all of it, or (on any error) nothing. The work
 /// files (scene, octree, mkillum's output) are kept in `out/work`.
 pub fn run_to(engine: &Engine, model: &mut Model, sky: &MomentSky, opts: &Options, out: &Path, progress: &dyn Fn(&str)) -> anyhow::Result<Value> {
+    Ok(moment_to(engine, model, sky, opts, out, progress)?.1)
+}
+
+/// [`run_to`], also returning the moment (its lux and pictures in memory, for the Python
+/// package's `Model.run`).
+pub fn moment_to(engine: &Engine, model: &mut Model, sky: &MomentSky, opts: &Options, out: &Path, progress: &dyn Fn(&str)) -> anyhow::Result<(Moment, Value)> {
     let out = std::path::absolute(out).with_context(|| format!("output directory {}", out.display()))?;
     let parent = out.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
     std::fs::create_dir_all(&parent).with_context(|| format!("cannot create {}", parent.display()))?;
@@ -95,7 +101,7 @@ pub fn run_to(engine: &Engine, model: &mut Model, sky: &MomentSky, opts: &Option
     let results = write_into(tmp.path(), model, &m, opts)?;
     crate::interrupt::check()?;
     replace_dir(tmp.keep(), &out)?;
-    Ok(results)
+    Ok((m, results))
 }
 
 /// Puts `new` where `out` is, moving an existing `out` aside first and removing it after.

@@ -51,6 +51,11 @@ pub fn bsdf_of(opts: &Options, w: &Window) -> Option<PathBuf> {
 
 /// Checks `model` (which orients its windows), then builds the moment in `work`.
 pub fn prepare(engine: &Engine, model: &mut Model, sky: &MomentSky, opts: &Options, work: &Path) -> anyhow::Result<Prepared> {
+    prepare_with(engine, model, sky, opts, work, &|_| {})
+}
+
+/// [`prepare`], telling `progress` when the model is checked and the scene is being built.
+pub fn prepare_with(engine: &Engine, model: &mut Model, sky: &MomentSky, opts: &Options, work: &Path, progress: &dyn Fn(&str)) -> anyhow::Result<Prepared> {
     std::fs::create_dir_all(work).with_context(|| format!("cannot create {}", work.display()))?;
     let t = std::time::Instant::now();
     let report = crate::model::check::run(model, engine, work)?;
@@ -87,6 +92,8 @@ pub fn prepare(engine: &Engine, model: &mut Model, sky: &MomentSky, opts: &Optio
             crate::model::build::moment(model, &sky.text, &st.mkillum, &|w| bsdf_of(opts, w))
         }
     };
+    crate::interrupt::check()?;
+    progress(if method == Method::Bsdf { "building the scene (BSDF material)" } else { "building the scene (mkillum)" });
     let bo = BuildOptions { mkillum: None, mkillum_options: st.mkillum_options.clone() };
     let built = scene.build(engine, &work.join("scene"), &bo).context("building the moment's scene")?;
     timings.extend(built.timings.iter().map(|(k, d)| (k.clone(), d.as_secs_f64())));

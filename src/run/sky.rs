@@ -35,11 +35,16 @@ skyfunc glow ground_glow\n0\n0\n4 1 1 1 0\n\nground_glow source ground\n0\n0\n4 
 /// A sky file as the user wrote it (`!commands` in it run in the model's directory).
 pub fn from_file(path: &Path) -> anyhow::Result<MomentSky> {
     let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read the sky file", path.display()))?;
+    from_text(text, &format!("file {}", path.display()), &path.display().to_string())
+}
+
+/// A sky given as Radiance text (`source` says what made it; `name` names it in errors).
+pub fn from_text(text: String, source: &str, name: &str) -> anyhow::Result<MomentSky> {
     if text.trim().is_empty() {
-        bail!("{}: the sky file is empty", path.display());
+        bail!("{name}: the sky file is empty");
     }
     let sun = parse_sun(&text).map(|s| s.dir);
-    Ok(MomentSky { text, source: format!("file {}", path.display()), sun_direction: sun, sun_altitude: sun.map(altitude), rotation: 0.0 })
+    Ok(MomentSky { text, source: source.to_string(), sun_direction: sun, sun_altitude: sun.map(altitude), rotation: 0.0 })
 }
 
 fn altitude(d: [f64; 3]) -> f64 {
