@@ -59,14 +59,17 @@ def test_run_gives_the_cli_numbers(tmp_path, redirect_set, cli):
     assert pathlib.Path(r.csv["floor"]).read_text() == cli_csv
     np.testing.assert_array_equal(r.sensors["floor"], np.loadtxt(tmp_path / "cli" / "floor.csv", delimiter=",", skiprows=1)[:, :6])
 
+    cli_results = json.loads((tmp_path / "cli" / "results.json").read_text())
+    (view,) = cli_results["views"]
     pic = r.pictures["inside"]
-    assert pic.shape == (150, 200, 3) and pic.dtype == np.float32  # --quick: 200 x 150
+    # --quick: within 200 x 150, rpict keeping the view's aspect; (height, width, 3).
+    assert pic.shape == (view["height"], view["width"], 3) and pic.dtype == np.float32
+    assert view["width"] == 200 and view["height"] <= 150
     cli_hdr = tmp_path / "cli" / "inside.hdr"
     assert pathlib.Path(r.hdr["inside"]).read_bytes() == cli_hdr.read_bytes()
     np.testing.assert_array_equal(pic, pixels(cli_hdr))
     assert pathlib.Path(r.png["inside"]).read_bytes() == (tmp_path / "cli" / "inside.png").read_bytes()
 
-    cli_results = json.loads((tmp_path / "cli" / "results.json").read_text())
     assert r.results["grids"] == cli_results["grids"]
     assert r.results["sky"] == cli_results["sky"]
 
