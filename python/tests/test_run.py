@@ -113,7 +113,9 @@ def test_ctrl_c_during_a_run_leaves_no_output(tmp_path, redirect_set):
     tmp, status = tmp_path / "tmp", tmp_path / "steps.txt"
     tmp.mkdir()
     before = sorted(p.name for p in d.iterdir())
-    # Full settings (a 400 x 300 picture at -ab 2): the picture takes long enough to be caught.
+    # Full settings (mkillum s=40000, a 400 x 300 picture at -ab 2): interrupted once the
+    # scene is being built (the output's temporary directory holds the work by then), while
+    # an engine program runs (mkillum's rtrace, else the grid's rtrace or rpict).
     script = textwrap.dedent(f"""
         import sys, cfsrad
         def step(s):
@@ -127,11 +129,12 @@ def test_ctrl_c_during_a_run_leaves_no_output(tmp_path, redirect_set):
     """)
     child = subprocess.Popen([sys.executable, "-c", script], cwd=d, env=dict(os.environ, TMPDIR=str(tmp)), stderr=subprocess.PIPE)
     deadline = time.time() + 300
-    while not (status.exists() and "rpict view" in status.read_text() and any(c == "rpict" for _, c in descendants(child.pid))):
+    while not (status.exists() and "building the scene" in status.read_text() and any(c in ("rtrace", "rpict") for _, c in descendants(child.pid))):
         assert child.poll() is None, f"the run ended before it was interrupted: {child.stderr.read().decode()}"
-        assert time.time() < deadline, "rpict never started"
+        assert time.time() < deadline, "the scene was never built"
         time.sleep(0.05)
     seen = descendants(child.pid)
+    assert any(p.name.startswith(".res.tmp-") for p in d.iterdir()), "no output was being written"
     child.send_signal(signal.SIGINT)  # to Python alone: cfsrad stops its children itself
     err = child.communicate(timeout=120)[1].decode()
     assert child.returncode == 130, err
