@@ -58,6 +58,19 @@ fn engine_program(py: Python<'_>, name: &str) -> PyResult<(String, String)> {
     })
 }
 
+/// The mkillum program's main (`cfsrad-mkillum ARGS`, the script pip installs): what the
+/// crate's `mkillum` binary does, in a process of its own. `Model.run` runs it for each CFS
+/// window when no mkillum binary is found (the wheel ships none). Installs the crate's
+/// Ctrl-C handler: meant for that process only, not for an interactive session.
+#[pyfunction]
+fn _mkillum_main(argv: Vec<String>) -> i32 {
+    use std::io::Write;
+    let code = cfsrad::mkillum::cli_main_with(argv);
+    // Rust's standard output is buffered and a library is not flushed at the interpreter's exit.
+    let _ = std::io::stdout().flush();
+    code
+}
+
 #[pymodule]
 fn _cfsrad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<Error>())?;
@@ -71,5 +84,6 @@ fn _cfsrad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(synth, m)?)?;
     m.add_function(wrap_pyfunction!(engine_path, m)?)?;
     m.add_function(wrap_pyfunction!(engine_program, m)?)?;
+    m.add_function(wrap_pyfunction!(_mkillum_main, m)?)?;
     Ok(())
 }

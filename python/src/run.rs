@@ -169,13 +169,16 @@ pub fn run(py: Python<'_>, model: &crate::model::Model, a: RunArgs, progress: Op
     let method = Method::parse(&a.method).ok_or_else(|| Error::new_err(format!("method '{}': expected mkillum, bsdf or auto", a.method)))?;
     let progress = Progress::from_arg(progress)?;
     let failed: Mutex<Option<PyErr>> = Mutex::new(None);
+    let mkillum = mkillum_program(py)?;
     let r = interruptible(py, || {
         let engine = cfsrad::engine::Engine::ensure()?;
         let mut m = model.get();
         let sky = moment_sky(engine, &m, &a)?;
         let specs: Vec<String> = a.variants.iter().map(|(w, f)| format!("{w}={}", f.display())).collect();
         let variants = lib::parse_variants(&m, &specs)?;
-        let opts = Options { method, settings: Settings::new(a.quick), variants };
+        let mut settings = Settings::new(a.quick);
+        settings.mkillum_program = mkillum.clone();
+        let opts = Options { method, settings, variants };
         // Without out= the run's files go to a temporary directory removed at the end.
         let tmp = tempfile::tempdir()?;
         let dir = match &a.out {
@@ -192,6 +195,22 @@ pub fn run(py: Python<'_>, model: &crate::model::Model, a: RunArgs, progress: Op
         return Err(e);
     }
     to_moment(py, r?)
+}
+
+/// The mkillum program the scene build runs: the crate's own search first (CFSRAD_MKILLUM, a
+/// binary beside the running program), else the `cfsrad-mkillum` script pip installed beside
+/// this interpreter, else one on PATH. None: the build says it cannot find one.
+fn mkillum_program(py: Python<'_>) -> PyResult<Option<PathBuf>> {
+    if cfsrad::scene::find_mkillum().is_some() {
+        return Ok(None);
+    }
+    let exe: Option<PathBuf> = py.import("sys")?.getattr("executable")?.extract().ok();
+    let name = if cfg!(windows) { "cfsrad-mkillum.exe" } else { "cfsrad-mkillum" };
+    if let Some(p) = exe.as_deref().and_then(|e| e.parent()).map(|d| d.join(name)).filter(|p| p.is_file()) {
+        return Ok(Some(p));
+    }
+    let found: Option<String> = py.import("shutil")?.call_method1("which", (name,))?.extract()?;
+    Ok(found.map(PathBuf::from))
 }
 
 fn to_moment(py: Python<'_>, r: Ran) -> PyResult<Moment> {

@@ -42,9 +42,12 @@ def pixels(hdr):
     return np.frombuffer(raw, dtype=np.float32).reshape(h, w, 3)
 
 
-def test_run_gives_the_cli_numbers(tmp_path, redirect_set, cli):
+def test_run_gives_the_cli_numbers(tmp_path, redirect_set, cli, monkeypatch):
     toml, sky = box_with_view(tmp_path, redirect_set)
     cli("run", "--model", toml, "--sky", sky, "--quick", "--no-progress", "--out", tmp_path / "cli")
+    # As a pip user has it: no mkillum binary named, so the scene build runs the package's
+    # `cfsrad-mkillum` script (the CLI above ran the binary beside it).
+    monkeypatch.delenv("CFSRAD_MKILLUM", raising=False)
     steps = []
     r = cfsrad.Model.load(toml).run(sky=sky, quick=True, out=tmp_path / "py", progress=steps.append)
     assert steps == ["checking the model", "building the scene (mkillum)", "rtrace grid floor (20 sensors)", "rpict view inside", "writing outputs"]

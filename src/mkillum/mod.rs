@@ -79,8 +79,14 @@ pub struct Summary {
 
 /// Entry point of the `mkillum` binary; returns the exit code.
 pub fn cli_main() -> i32 {
+    cli_main_with(std::env::args().skip(1).collect())
+}
+
+/// [`cli_main`] on the arguments `argv` (the program's name left off): for hosts whose own
+/// command line is not mkillum's (the Python package's `cfsrad-mkillum` script).
+pub fn cli_main_with(argv: Vec<String>) -> i32 {
     crate::interrupt::install();
-    let code = cli_run();
+    let code = cli_run(argv);
     if crate::interrupt::interrupted() {
         eprintln!("mkillum: interrupted");
         return 130;
@@ -88,8 +94,7 @@ pub fn cli_main() -> i32 {
     code
 }
 
-fn cli_run() -> i32 {
-    let argv: Vec<String> = std::env::args().skip(1).collect();
+fn cli_run(argv: Vec<String>) -> i32 {
     let engine = match Engine::ensure() {
         Ok(e) => e,
         Err(e) => {

@@ -70,6 +70,9 @@ pub struct Settings {
     pub mkillum: MkillumSettings,
     /// rtrace options mkillum gets.
     pub mkillum_options: RenderOptions,
+    /// Our mkillum program; None: `scene::find_mkillum` (CFSRAD_MKILLUM, beside the running
+    /// program). The Python package names its `cfsrad-mkillum` script here.
+    pub mkillum_program: Option<PathBuf>,
 }
 
 impl Settings {
@@ -79,9 +82,9 @@ impl Settings {
         let mkillum_options = RenderOptions { ab: Some(0), ..Default::default() };
         let mk = |samples| MkillumSettings { samples, ..Default::default() };
         if quick {
-            Settings { x: 200, y: 150, render: amb(1, 256, 64, 0.2, 32), grid: amb(2, 256, 64, 0.15, 64), mkillum: mk(500), mkillum_options }
+            Settings { x: 200, y: 150, render: amb(1, 256, 64, 0.2, 32), grid: amb(2, 256, 64, 0.15, 64), mkillum: mk(500), mkillum_options, mkillum_program: None }
         } else {
-            Settings { x: 400, y: 300, render: amb(2, 512, 128, 0.15, 64), grid: amb(2, 1024, 256, 0.1, 128), mkillum: mk(40000), mkillum_options }
+            Settings { x: 400, y: 300, render: amb(2, 512, 128, 0.15, 64), grid: amb(2, 1024, 256, 0.1, 128), mkillum: mk(40000), mkillum_options, mkillum_program: None }
         }
     }
 }
