@@ -54,7 +54,7 @@ pub fn prepare(engine: &Engine, model: &mut Model, sky: &MomentSky, opts: &Optio
     prepare_with(engine, model, sky, opts, work, &|_| {})
 }
 
-/// [`prepare`], telling `progress` when the model is checked and the scene is being built.
+/// [`prepare`], telling `progress` when the scene (mkillum, for that method) is being built.
 pub fn prepare_with(engine: &Engine, model: &mut Model, sky: &MomentSky, opts: &Options, work: &Path, progress: &dyn Fn(&str)) -> anyhow::Result<Prepared> {
     std::fs::create_dir_all(work).with_context(|| format!("cannot create {}", work.display()))?;
     let t = std::time::Instant::now();
