@@ -7,6 +7,7 @@ mod call;
 mod mkillum;
 mod model;
 mod reference;
+mod run;
 
 use pyo3::prelude::*;
 use std::path::PathBuf;
@@ -57,17 +58,32 @@ fn engine_program(py: Python<'_>, name: &str) -> PyResult<(String, String)> {
     })
 }
 
+/// The mkillum program's main (`cfsrad-mkillum ARGS`, the script pip installs): what the
+/// crate's `mkillum` binary does, in a process of its own. `Model.run` runs it for each CFS
+/// window when no mkillum binary is found (the wheel ships none). Installs the crate's
+/// Ctrl-C handler: meant for that process only, not for an interactive session.
+#[pyfunction]
+fn _mkillum_main(argv: Vec<String>) -> i32 {
+    use std::io::Write;
+    let code = cfsrad::mkillum::cli_main_with(argv);
+    // Rust's standard output is buffered and a library is not flushed at the interpreter's exit.
+    let _ = std::io::stdout().flush();
+    code
+}
+
 #[pymodule]
 fn _cfsrad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<Error>())?;
     m.add_class::<bsdf::Bsdf>()?;
     m.add_class::<bsdf::Basis>()?;
     m.add_class::<model::Model>()?;
+    m.add_class::<run::Moment>()?;
     m.add_function(wrap_pyfunction!(bsdf::convert, m)?)?;
     m.add_function(wrap_pyfunction!(mkillum::mkillum, m)?)?;
     m.add_function(wrap_pyfunction!(reference::reference_direct, m)?)?;
     m.add_function(wrap_pyfunction!(synth, m)?)?;
     m.add_function(wrap_pyfunction!(engine_path, m)?)?;
     m.add_function(wrap_pyfunction!(engine_program, m)?)?;
+    m.add_function(wrap_pyfunction!(_mkillum_main, m)?)?;
     Ok(())
 }
