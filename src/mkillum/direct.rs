@@ -303,10 +303,11 @@ pub fn aimed(
         if dist > d + r + 1e-6 || dist < d - r - 1e-6 {
             continue;
         }
-        if let Some(g) = s.glow_radius {
-            if g > 0.0 && dist > g {
-                continue;
-            }
+        if let Some(g) = s.glow_radius
+            && g > 0.0
+            && dist > g
+        {
+            continue;
         }
         let v = [num(f[2]), num(f[3]), num(f[4])];
         for c in 0..3 {

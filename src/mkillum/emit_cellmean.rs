@@ -44,7 +44,7 @@ pub fn parallelogram(rargs: &[f64]) -> Option<(V3, V3, V3)> {
         let c = cross(u, w);
         dot(c, c).sqrt()
     };
-    if !(area > 0.0) || dot(miss, miss).sqrt() > 1e-9 * size.max(1.0) {
+    if area.is_nan() || area <= 0.0 || dot(miss, miss).sqrt() > 1e-9 * size.max(1.0) {
         return None;
     }
     Some((v[0], u, w))
@@ -203,7 +203,7 @@ pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
     } else {
         let _ = write!(text, "\nvoid brightdata {m}.dist\n4 cm_f0 {} {cal_name} cm_idx\n0\n0\n", data[0]);
     }
-    super::output::write_emitting_surface(&mut text, e, st.light, &format!("{m}.dist"), &m, colour);
+    super::output::write_emitting_surface(&mut text, e, st.light, &format!("{m}.dist"), m, colour);
     Some(Emitted { text, files })
 }
 

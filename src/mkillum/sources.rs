@@ -287,16 +287,16 @@ impl Finder<'_> {
                     };
                     self.depth -= 1;
                     r?;
-                    if let Some(w) = bad {
-                        if let Some(s) = found.iter().find(|s| s.needs_aiming()) {
-                            return Err(Error::Input {
-                                origin: o.origin.clone(),
-                                what: format!(
-                                    "{what}: {w}; it holds the light source {}",
-                                    s.describe()
-                                ),
-                            });
-                        }
+                    if let Some(w) = bad
+                        && let Some(s) = found.iter().find(|s| s.needs_aiming())
+                    {
+                        return Err(Error::Input {
+                            origin: o.origin.clone(),
+                            what: format!(
+                                "{what}: {w}; it holds the light source {}",
+                                s.describe()
+                            ),
+                        });
                     }
                     out.extend(found);
                 }
@@ -365,17 +365,16 @@ impl Finder<'_> {
                 if let Some(i) = scene
                     .iter()
                     .rposition(|s| s.name == o.name && !SURFACES.contains(&s.otype.as_str()))
+                    && let Some(mm) = material(scene, Some(i))
                 {
-                    if let Some(mm) = material(scene, Some(i)) {
-                        emit(&scene[mm], &o.name);
-                    }
+                    emit(&scene[mm], &o.name);
                 }
                 continue;
             }
-            if let Some(mm) = material(&local, Some(k)) {
-                if mm == k {
-                    emit(&local[mm], &o.name);
-                }
+            if let Some(mm) = material(&local, Some(k))
+                && mm == k
+            {
+                emit(&local[mm], &o.name);
             }
         }
         Ok(())
@@ -467,6 +466,7 @@ impl Xform {
             scale: 1.0,
         }
     }
+    #[allow(clippy::needless_range_loop)] // i, j: row and column of the 3 x 3 matrix
     fn apply(&self, p: V3) -> V3 {
         let mut o = self.t;
         for i in 0..3 {
@@ -477,6 +477,7 @@ impl Xform {
         o
     }
     /// `self` followed by `outer`.
+    #[allow(clippy::needless_range_loop)] // i, j, k: rows and columns of 3 x 3 matrices
     fn then(&self, outer: &Xform) -> Xform {
         let mut m = [[0.0; 3]; 3];
         for i in 0..3 {
