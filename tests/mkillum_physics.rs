@@ -131,24 +131,23 @@ fn sun_dir(alt: f64, az: f64) -> [f64; 3] {
     [a.cos() * z.sin(), -a.cos() * z.cos(), a.sin()]
 }
 
-fn sun_case(
-    xml: &str,
-    cols: Arc<Basis>,
-    rows: Arc<Basis>,
-    tau: f64,
+/// A sun: altitude and azimuth east of south, and its diameter, in degrees.
+#[derive(Clone, Copy)]
+struct Sun {
     alt: f64,
     az: f64,
     diam: f64,
-    s: usize,
-    extra: &str,
-) -> SunCase {
+}
+
+fn sun_case(xml: &str, cols: Arc<Basis>, rows: Arc<Basis>, tau: f64, sun: Sun, s: usize, extra: &str) -> SunCase {
     let d = tempfile::tempdir().unwrap();
     write_clear(&d.path().join(xml), cols, rows, tau);
-    sun_case_in(d, xml, tau, alt, az, diam, s, extra)
+    sun_case_in(d, xml, tau, sun, s, extra)
 }
 
 /// `sun_case` for a BSDF file already written to `d/xml`.
-fn sun_case_in(d: tempfile::TempDir, xml: &str, tau: f64, alt: f64, az: f64, diam: f64, s: usize, extra: &str) -> SunCase {
+fn sun_case_in(d: tempfile::TempDir, xml: &str, tau: f64, sun: Sun, s: usize, extra: &str) -> SunCase {
+    let Sun { alt, az, diam } = sun;
     let sd = sun_dir(alt, az);
     let lsun = 1.0e6;
     let sun = format!(
@@ -245,9 +244,7 @@ fn clear_klems_window_puts_the_sun_on_the_floor() {
             k.clone(),
             k.clone(),
             0.8,
-            alt,
-            az,
-            0.533,
+            Sun { alt, az, diam: 0.533 },
             16,
             "",
         );
@@ -282,7 +279,7 @@ fn clear_epfl_rebinned_to_klems_puts_the_sun_on_the_floor() {
     for (alt, az) in [(35.0, 40.0), (50.0, -20.0)] {
         let dd = tempfile::tempdir().unwrap();
         std::fs::copy(d.path().join("rebinned.xml"), dd.path().join("rebinned.xml")).unwrap();
-        let c = sun_case_in(dd, "rebinned.xml", 0.8, alt, az, 0.533, 16, "");
+        let c = sun_case_in(dd, "rebinned.xml", 0.8, Sun { alt, az, diam: 0.533 }, 16, "");
         let r = c.floor_flux / c.expected;
         eprintln!("EPFL clear rebinned to Klems, sun ({alt}, {az}): floor flux ratio {r:.4}, spot centroid {:?}", c.centroid);
         assert!((r - 1.0).abs() < 0.05, "rebinned Klems, sun ({alt}, {az}): floor flux {} vs {}", c.floor_flux, c.expected);
@@ -299,9 +296,7 @@ fn clear_epfl_window_puts_the_sun_on_the_floor() {
         t.clone(),
         f.clone(),
         0.7,
-        alt,
-        az,
-        0.533,
+        Sun { alt, az, diam: 0.533 },
         8,
         "",
     );
@@ -329,9 +324,7 @@ fn a_large_sun_is_not_counted_twice() {
         k.clone(),
         k.clone(),
         0.8,
-        35.0,
-        40.0,
-        4.0,
+        Sun { alt: 35.0, az: 40.0, diam: 4.0 },
         256,
         "",
     );

@@ -70,10 +70,10 @@ pub fn radiance(m: &Matrix, inc: Incoming) -> Vec<f64> {
             // Propagation direction −toward, in the frame: z > 0 into the room.
             let prop = f.to_local(scale(t, -1.0));
             let mut e = vec![0.0; m.ninc()];
-            if prop[2] > 0.0 {
-                if let Some(i) = m.cols.patch_of(prop) {
-                    e[i] = prop[2];
-                }
+            if prop[2] > 0.0
+                && let Some(i) = m.cols.patch_of(prop)
+            {
+                e[i] = prop[2];
             }
             e
         }

@@ -43,7 +43,7 @@ impl Frame {
         let x = cross(up, z);
         let n = norm(x);
         // Up within ~0.06° of the normal leaves the azimuth undefined.
-        if !(n > 1e-3) {
+        if n.is_nan() || n <= 1e-3 {
             return None;
         }
         let x = scale(x, 1.0 / n);
@@ -85,7 +85,7 @@ impl Surface {
         match p.ptype.as_str() {
             "polygon" => {
                 let r = &p.rargs;
-                if r.len() < 9 || r.len() % 3 != 0 {
+                if r.len() < 9 || !r.len().is_multiple_of(3) {
                     return Err(format!(
                         "a polygon needs 3 or more vertices (a multiple of 3 reals, at least 9), it has {} reals",
                         r.len()
@@ -99,7 +99,7 @@ impl Surface {
                     n = add(n, cross(a, b));
                 }
                 let len = norm(n);
-                if !(len > 0.0) || !len.is_finite() {
+                if !(len.is_finite() && len > 0.0) {
                     return Err("the polygon has no area (its vertices are on a line)".into());
                 }
                 Ok(Surface {
@@ -118,7 +118,7 @@ impl Surface {
                 }
                 let d = [r[3], r[4], r[5]];
                 let len = norm(d);
-                if !(len > 0.0) {
+                if len.is_nan() || len <= 0.0 {
                     return Err("the ring's normal is a zero vector".into());
                 }
                 let (r0, r1) = (r[6].min(r[7]), r[6].max(r[7]));

@@ -191,7 +191,8 @@ pub struct Emitted {
 pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
     let st = e.settings;
     let avg = average(e.radiance, e.rows);
-    if !(bright(avg) > st.min_bright) {
+    // Not above b= (a NaN brightness is not above it either).
+    if bright(avg).partial_cmp(&st.min_bright) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     if st.output_form == OutputForm::CellMean && super::emit_cellmean::parallelogram(&e.prim.rargs).is_some() {
@@ -251,7 +252,7 @@ pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
         text.push_str(&head);
         format!("{m}.dist")
     };
-    write_emitting_surface(&mut text, e, st.light, &modifier, &m, colour);
+    write_emitting_surface(&mut text, e, st.light, &modifier, m, colour);
     Some(Emitted { text, files })
 }
 

@@ -63,7 +63,7 @@ impl Polygon {
         }
         let a = self.area();
         let size = self.vertices.iter().map(|v| norm(sub(*v, self.vertices[0]))).fold(0.0, f64::max);
-        if !(a > 1e-9 * size * size) || !(a > 0.0) {
+        if !(a > 1e-9 * size * size && a > 0.0) {
             return bad("has no area (its vertices are on one line or the same point)".into());
         }
         let n = self.normal();
@@ -85,7 +85,7 @@ impl Polygon {
             return None;
         }
         let t = dot(sub(self.vertices[0], org), n) / den;
-        if !(t > 0.0) {
+        if t.is_nan() || t <= 0.0 {
             return None;
         }
         let q = add(org, scale(dir, t));

@@ -36,7 +36,7 @@ pub fn read_pts(file: &Path) -> Result<Vec<[f64; 6]>, Error> {
 /// each polygon's normal (a floor whose normal points up gives a work plane), facing along
 /// that normal.
 pub fn from_surface(surface: &Path, root: &Path, height: f64, spacing: f64, origin: &Origin) -> Result<Vec<[f64; 6]>, Error> {
-    if !(spacing > 0.0) {
+    if spacing.is_nan() || spacing <= 0.0 {
         return Err(Error::at(origin, format!("grid spacing must be positive, got {spacing}")));
     }
     let prims = radfile::read(surface, root)?;

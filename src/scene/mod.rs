@@ -170,13 +170,13 @@ impl Scene {
             if !(w.x1 > w.x0 && w.z1 > w.z0) {
                 return bad(format!("window {}: x0 < x1 and z0 < z1 needed", w.name));
             }
-            if let Some(r) = &self.room {
-                if w.x0 < 0.0 || w.x1 > r.width || w.z0 < 0.0 || w.z1 > r.height {
-                    return bad(format!(
-                        "window {} lies outside the façade (0..{} x 0..{})",
-                        w.name, r.width, r.height
-                    ));
-                }
+            if let Some(r) = &self.room
+                && (w.x0 < 0.0 || w.x1 > r.width || w.z0 < 0.0 || w.z1 > r.height)
+            {
+                return bad(format!(
+                    "window {} lies outside the façade (0..{} x 0..{})",
+                    w.name, r.width, r.height
+                ));
             }
             for o in &self.windows[..i] {
                 if w.x0 < o.x1 && o.x0 < w.x1 && w.z0 < o.z1 && o.z0 < w.z1 {
