@@ -254,13 +254,6 @@ pub fn apply_line(rest: &str, st: &mut Settings) -> LineOutcome {
 }
 
 fn apply_token(tok: &str, st: &mut Settings, out: &mut LineOutcome) -> Result<(), String> {
-    let nonempty = |v: &str, what: &str| {
-        if v.is_empty() {
-            Err(format!("expected {what}"))
-        } else {
-            Ok(v.to_string())
-        }
-    };
     match tok {
         "a" => st.select = Select::All,
         "n" => st.select = Select::None,
@@ -271,87 +264,84 @@ fn apply_token(tok: &str, st: &mut Settings, out: &mut LineOutcome) -> Result<()
             let Some((key, v)) = tok.split_once('=') else {
                 return Err("unknown option (expected a, n, l+, l- or name=value)".into());
             };
-            match key {
-                "o" => st.output = Some(nonempty(v, "a file name")?),
-                "m" => {
-                    st.material = nonempty(v, "a material name")?;
-                    if !st.data_explicit {
-                        st.data_base = st.material.clone();
-                        out.renamed = true;
-                    }
-                }
-                "f" => {
-                    st.data_base = nonempty(v, "a file name")?;
-                    st.data_explicit = true;
-                    out.renamed = true;
-                }
-                "i" => st.select = Select::Include(nonempty(v, "a modifier name")?),
-                "e" => st.select = Select::Exclude(nonempty(v, "a modifier name")?),
-                "b" => st.min_bright = v.parse::<f64>().ok().filter(|b| b.is_finite()).ok_or("expected a real number")?,
-                "c" => {
-                    st.colour = match v {
-                        "d" => Colour::Distribution,
-                        "a" => Colour::Average,
-                        "n" => Colour::None,
-                        _ => return Err("expected c=d, c=a or c=n".into()),
-                    }
-                }
-                "d" => {
-                    if v.is_empty() {
-                        return Err("expected an integer or a BSDF file name".into());
-                    }
-                    if is_integer(v) {
-                        st.density = v.parse().map_err(|_| "integer out of range")?;
-                        st.bsdf = None;
-                    } else {
-                        st.bsdf = Some(v.to_string());
-                    }
-                }
-                "s" => {
-                    if !is_integer(v) {
-                        return Err("expected an integer".into());
-                    }
-                    st.samples = v.parse().map_err(|_| "integer out of range")?;
-                }
-                "u" => st.up = parse_up(v).ok_or("expected [+|-]{X|Y|Z}")?,
-                "t" => {
-                    st.thickness =
-                        v.parse::<f64>().ok().filter(|t| t.is_finite() && *t >= 0.0).ok_or("expected a thickness >= 0")?
-                }
-                "x" => {
-                    st.interpolate = match v {
-                        "i" => true,
-                        "p" => false,
-                        _ => return Err("expected x=i (interpolate the sun between patches) or x=p (patch-constant)".into()),
-                    }
-                }
-                "w" => {
-                    st.block = match v {
-                        "a" => Block::Auto,
-                        "f" => Block::Front,
-                        "b" => Block::Back,
-                        _ => {
-                            return Err("expected w=f (Transmission Front), w=b (Transmission Back, reversed) or w=a (front if present)".into());
-                        }
-                    }
-                }
-                "r" => {
-                    st.output_form = match v {
-                        "c" => OutputForm::CellMean,
-                        "p" => OutputForm::Plain,
-                        _ => return Err("expected r=c (cell-mean output) or r=p (plain polygon)".into()),
-                    }
-                }
-                "k" => {
-                    st.reflect = match v {
-                        "r" => true,
-                        "n" => false,
-                        _ => return Err("expected k=r (the room side reflects as the file's Reflection Back says) or k=n (no reflection layer)".into()),
-                    }
-                }
-                _ => return Err("unknown variable".into()),
+            apply_variable(key, v, st, out)?;
+        }
+    }
+    Ok(())
+}
+
+fn nonempty(v: &str, what: &str) -> Result<String, String> {
+    if v.is_empty() {
+        Err(format!("expected {what}"))
+    } else {
+        Ok(v.to_string())
+    }
+}
+
+/// The value among `choices` that `v` names, else the message `expected`.
+fn choice<T: Copy>(v: &str, choices: &[(&str, T)], expected: &str) -> Result<T, String> {
+    choices.iter().find(|(k, _)| *k == v).map(|(_, t)| *t).ok_or_else(|| expected.to_string())
+}
+
+/// `key=v`.
+fn apply_variable(key: &str, v: &str, st: &mut Settings, out: &mut LineOutcome) -> Result<(), String> {
+    match key {
+        "o" => st.output = Some(nonempty(v, "a file name")?),
+        "m" => {
+            st.material = nonempty(v, "a material name")?;
+            if !st.data_explicit {
+                st.data_base = st.material.clone();
+                out.renamed = true;
             }
         }
+        "f" => {
+            st.data_base = nonempty(v, "a file name")?;
+            st.data_explicit = true;
+            out.renamed = true;
+        }
+        "i" => st.select = Select::Include(nonempty(v, "a modifier name")?),
+        "e" => st.select = Select::Exclude(nonempty(v, "a modifier name")?),
+        "b" => st.min_bright = v.parse::<f64>().ok().filter(|b| b.is_finite()).ok_or("expected a real number")?,
+        "c" => {
+            let c = [("d", Colour::Distribution), ("a", Colour::Average), ("n", Colour::None)];
+            st.colour = choice(v, &c, "expected c=d, c=a or c=n")?;
+        }
+        "d" => {
+            if v.is_empty() {
+                return Err("expected an integer or a BSDF file name".into());
+            }
+            if is_integer(v) {
+                st.density = v.parse().map_err(|_| "integer out of range")?;
+                st.bsdf = None;
+            } else {
+                st.bsdf = Some(v.to_string());
+            }
+        }
+        "s" => {
+            if !is_integer(v) {
+                return Err("expected an integer".into());
+            }
+            st.samples = v.parse().map_err(|_| "integer out of range")?;
+        }
+        "u" => st.up = parse_up(v).ok_or("expected [+|-]{X|Y|Z}")?,
+        "t" => st.thickness = v.parse::<f64>().ok().filter(|t| t.is_finite() && *t >= 0.0).ok_or("expected a thickness >= 0")?,
+        "x" => {
+            let x = "expected x=i (interpolate the sun between patches) or x=p (patch-constant)";
+            st.interpolate = choice(v, &[("i", true), ("p", false)], x)?;
+        }
+        "w" => {
+            let w = "expected w=f (Transmission Front), w=b (Transmission Back, reversed) or w=a (front if present)";
+            st.block = choice(v, &[("a", Block::Auto), ("f", Block::Front), ("b", Block::Back)], w)?;
+        }
+        "r" => {
+            let r = "expected r=c (cell-mean output) or r=p (plain polygon)";
+            st.output_form = choice(v, &[("c", OutputForm::CellMean), ("p", OutputForm::Plain)], r)?;
+        }
+        "k" => {
+            let k = "expected k=r (the room side reflects as the file's Reflection Back says) or k=n (no reflection layer)";
+            st.reflect = choice(v, &[("r", true), ("n", false)], k)?;
+        }
+        _ => return Err("unknown variable".into()),
     }
     Ok(())
 }

@@ -320,21 +320,24 @@ fn binned(
     Ok(e_src)
 }
 
+/// How a surface's incoming light is sampled (mkillum's `s=`, `t=`, `x=`, and the seed of
+/// its random numbers).
+#[derive(Debug, Clone, Copy)]
+pub struct Sampling {
+    /// Random rays per incident patch (`s=`).
+    pub samples: usize,
+    /// The rays start this far behind the surface, on its exterior side (`t=`).
+    pub thickness: f64,
+    /// The sun spread over the patches around its direction (`x=i`).
+    pub interpolate: bool,
+    pub seed: u64,
+}
+
 /// Measures the incoming light for every incident patch of `cols`.
-pub fn incoming(
-    ctx: &Context,
-    surf: &Surface,
-    frame: &Frame,
-    cols: &Basis,
-    samples: usize,
-    thickness: f64,
-    interpolate: bool,
-    seed: u64,
-) -> Result<Incoming, Error> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let ninc = cols.len();
-    let pts = origins(surf, frame, thickness, SOURCE_POINTS, &mut rng);
-    let ex = explicit(ctx, frame, cols, &pts, interpolate, &mut rng)?;
+pub fn incoming(ctx: &Context, surf: &Surface, frame: &Frame, cols: &Basis, s: &Sampling) -> Result<Incoming, Error> {
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+    let pts = origins(surf, frame, s.thickness, SOURCE_POINTS, &mut rng);
+    let ex = explicit(ctx, frame, cols, &pts, s.interpolate, &mut rng)?;
     let e_src = ex.e;
     let sources = if ex.sampled.is_empty() {
         Sources::None
@@ -346,62 +349,9 @@ pub fn incoming(
     } else {
         Sources::Explicit(ex.sampled)
     };
-
-    // Random rays, s per incident patch, from random points, outward through the patch.
-    // Every light-emitting surface that could be sampled was: rays see them black.
-    let extra = ["-dv-"];
     let mut e = e_src.clone();
-    if samples > 0 {
-        // `-n N`: N rtrace processes of our own, each given a fixed share of every batch.
-        // (rtrace's own `-n` hands rays to whichever worker is free, and each worker counts
-        // its own samples for -u- correlated sampling, so its ambient values changed from
-        // run to run; a fixed share makes a run with the same N reproducible.)
-        let mut procs = (0..ctx.args.nproc.max(1))
-            .map(|_| {
-                Rtrace::new(&ctx.args.octree)
-                    .options(direct::rtrace_options(ctx.args, &extra))
-                    .search(".")
-                    .spawn(ctx.engine)
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        let omega = cols.proj_solid_angles();
-        let batch_cols = (65_536 / samples).max(1);
-        let mut i0 = 0;
-        while i0 < ninc {
-            let i1 = (i0 + batch_cols).min(ninc);
-            let mut rays = Vec::with_capacity((i1 - i0) * samples);
-            for i in i0..i1 {
-                // Latin hypercube over the patch: stratified in both coordinates.
-                let mut perm: Vec<usize> = (0..samples).collect();
-                perm.shuffle(&mut rng);
-                for j in 0..samples {
-                    let u1 = (j as f64 + rng.r#gen::<f64>()) / samples as f64;
-                    let u2 = (perm[j] as f64 + rng.r#gen::<f64>()) / samples as f64;
-                    let w = cols.sample(i, u1, u2);
-                    let p = sub(
-                        surf.sample_point(frame, &mut rng),
-                        scale(frame.z, thickness),
-                    );
-                    rays.push(Ray::new(p, scale(frame.to_world(w), -1.0)));
-                }
-            }
-            let vals = trace_shared(&mut procs, &rays)?;
-            for (k, i) in (i0..i1).enumerate() {
-                let mut sum = [0.0; 3];
-                for v in &vals[k * samples..(k + 1) * samples] {
-                    for c in 0..3 {
-                        sum[c] += v[c] as f64;
-                    }
-                }
-                for c in 0..3 {
-                    e[i][c] += sum[c] / samples as f64 * omega[i];
-                }
-            }
-            i0 = i1;
-        }
-        for p in procs {
-            p.finish()?;
-        }
+    if s.samples > 0 {
+        random_rays(ctx, surf, frame, cols, s, &mut rng, &mut e)?;
     }
     if e.iter().flatten().any(|v| !v.is_finite()) {
         return Err(Error::Upstream(
@@ -414,6 +364,75 @@ pub fn incoming(
         sources,
         warnings: ex.warnings,
     })
+}
+
+/// Random rays, s per incident patch, from random points, outward through the patch, added
+/// to `e`. Every light-emitting surface that could be sampled was: rays see them black.
+fn random_rays(
+    ctx: &Context,
+    surf: &Surface,
+    frame: &Frame,
+    cols: &Basis,
+    s: &Sampling,
+    rng: &mut ChaCha8Rng,
+    e: &mut [[f64; 3]],
+) -> Result<(), Error> {
+    let (ninc, samples) = (cols.len(), s.samples);
+    let extra = ["-dv-"];
+    // `-n N`: N rtrace processes of our own, each given a fixed share of every batch.
+    // (rtrace's own `-n` hands rays to whichever worker is free, and each worker counts
+    // its own samples for -u- correlated sampling, so its ambient values changed from
+    // run to run; a fixed share makes a run with the same N reproducible.)
+    let mut procs = (0..ctx.args.nproc.max(1))
+        .map(|_| {
+            Rtrace::new(&ctx.args.octree)
+                .options(direct::rtrace_options(ctx.args, &extra))
+                .search(".")
+                .spawn(ctx.engine)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let omega = cols.proj_solid_angles();
+    let batch_cols = (65_536 / samples).max(1);
+    let mut i0 = 0;
+    while i0 < ninc {
+        let i1 = (i0 + batch_cols).min(ninc);
+        let mut rays = Vec::with_capacity((i1 - i0) * samples);
+        for i in i0..i1 {
+            patch_rays(surf, frame, cols, i, s, rng, &mut rays);
+        }
+        let vals = trace_shared(&mut procs, &rays)?;
+        for (k, i) in (i0..i1).enumerate() {
+            let mut sum = [0.0; 3];
+            for v in &vals[k * samples..(k + 1) * samples] {
+                for c in 0..3 {
+                    sum[c] += v[c] as f64;
+                }
+            }
+            for c in 0..3 {
+                e[i][c] += sum[c] / samples as f64 * omega[i];
+            }
+        }
+        i0 = i1;
+    }
+    for p in procs {
+        p.finish()?;
+    }
+    Ok(())
+}
+
+/// `s.samples` rays into incident patch `i`: a Latin hypercube over the patch (stratified in
+/// both coordinates), from random points of the surface.
+fn patch_rays(surf: &Surface, frame: &Frame, cols: &Basis, i: usize, s: &Sampling, rng: &mut ChaCha8Rng, rays: &mut Vec<Ray>) {
+    let samples = s.samples;
+    let mut perm: Vec<usize> = (0..samples).collect();
+    perm.shuffle(rng);
+    for (j, pj) in perm.iter().enumerate() {
+        let u1 = (j as f64 + rng.r#gen::<f64>()) / samples as f64;
+        let u2 = (*pj as f64 + rng.r#gen::<f64>()) / samples as f64;
+        let w = cols.sample(i, u1, u2);
+        let p = sub(surf.sample_point(frame, rng), scale(frame.z, s.thickness));
+        rays.push(Ray::new(p, scale(frame.to_world(w), -1.0)));
+    }
 }
 
 /// Traces `rays` on several processes at once, process k taking the k-th contiguous share,

@@ -53,129 +53,121 @@ fn read_nested(text: &str, name: &str, run: &CommandRunner, out: &mut Vec<Item>,
     loop {
         r.skip_ws();
         let Some(c) = r.peek() else { return Ok(()) };
-        let line = r.line;
-        if c == b'#' {
-            let l = r.rest_of_line();
-            let l = l.trim_end_matches('\r');
-            match l.strip_prefix("#@mkillum") {
-                Some(rest) if rest.is_empty() || rest.starts_with([' ', '\t']) => {
-                    out.push(Item::Options {
-                        rest: rest.to_string(),
-                        origin: format!("{name}, line {line}"),
-                    })
+        let origin = format!("{name}, line {}", r.line);
+        match c {
+            b'#' => out.push(comment(&r.rest_of_line(), origin)),
+            b'!' => {
+                let cmd = command_line(&mut r);
+                if depth >= MAX_COMMAND_DEPTH {
+                    return Err(Error::Input {
+                        origin,
+                        what: format!("'!{cmd}': commands nested more than {MAX_COMMAND_DEPTH} deep (does its output run itself?)"),
+                    });
                 }
-                _ => out.push(Item::Comment(l.to_string())),
+                let text = run(&cmd).map_err(|what| Error::Input { origin, what })?;
+                read_nested(&text, &format!("command '{cmd}'"), run, out, depth + 1)?;
             }
-            continue;
+            _ => out.push(Item::Prim(primitive(&mut r, origin)?)),
         }
-        if c == b'!' {
-            let mut cmd = r.rest_of_line();
-            while cmd.ends_with('\\') {
-                cmd.pop();
-                cmd.push('\n');
-                cmd.push_str(&r.rest_of_line());
-            }
-            let cmd = cmd[1..].trim().to_string();
-            if depth >= MAX_COMMAND_DEPTH {
-                return Err(Error::Input {
-                    origin: format!("{name}, line {line}"),
-                    what: format!("'!{cmd}': commands nested more than {MAX_COMMAND_DEPTH} deep (does its output run itself?)"),
-                });
-            }
-            let text = run(&cmd).map_err(|what| Error::Input {
-                origin: format!("{name}, line {line}"),
-                what,
-            })?;
-            read_nested(&text, &format!("command '{cmd}'"), run, out, depth + 1)?;
-            continue;
-        }
-        let origin = format!("{name}, line {line}");
-        let bad = |what: String| Error::Input {
-            origin: origin.clone(),
-            what,
-        };
-        let modifier = r.word().ok_or_else(|| bad("expected a modifier".into()))?;
-        let ptype = r
-            .word()
-            .ok_or_else(|| bad(format!("'{modifier}': expected a primitive type")))?;
-        let pname = r
-            .word()
-            .ok_or_else(|| bad(format!("'{modifier} {ptype}': expected an identifier")))?;
-        let what = format!("{ptype} '{pname}'");
-        // `mod alias name reference`: no argument counts.
-        if ptype == "alias" {
-            let target = r
-                .word()
-                .ok_or_else(|| bad(format!("{what}: expected the name it stands for")))?;
-            out.push(Item::Prim(Prim {
-                modifier,
-                ptype,
-                name: pname,
-                sargs: vec![target],
-                iargs: Vec::new(),
-                rargs: Vec::new(),
-                origin,
-            }));
-            continue;
-        }
-        let count = |r: &mut Reader, kind: &str| -> Result<usize, Error> {
-            let w = r.word().ok_or_else(|| Error::Input {
-                origin: origin.clone(),
-                what: format!(
-                    "{what}: expected the number of {kind} arguments, found the end of the input"
-                ),
-            })?;
-            w.parse::<usize>().map_err(|_| Error::Input {
-                origin: origin.clone(),
-                what: format!("{what}: expected the number of {kind} arguments, found '{w}'"),
-            })
-        };
-        let ns = count(&mut r, "string")?;
-        // The count is the file's word: allocate as arguments arrive, not all up front.
-        let mut sargs = Vec::with_capacity(ns.min(64));
-        for k in 0..ns {
-            sargs.push(r.word().ok_or_else(|| {
-                bad(format!("{what}: string argument {} of {ns} missing", k + 1))
-            })?);
-        }
-        let ni = count(&mut r, "integer")?;
-        let mut iargs = Vec::with_capacity(ni.min(64));
-        for k in 0..ni {
-            let w = r.word().ok_or_else(|| {
-                bad(format!(
-                    "{what}: integer argument {} of {ni} missing",
-                    k + 1
-                ))
-            })?;
-            if w.parse::<i64>().is_err() {
-                return Err(bad(format!("{what}: integer argument {} is '{w}'", k + 1)));
-            }
-            iargs.push(w);
-        }
-        let nr = count(&mut r, "real")?;
-        let mut rargs = Vec::with_capacity(nr.min(4096));
-        for k in 0..nr {
-            let w = r
-                .word()
-                .ok_or_else(|| bad(format!("{what}: real argument {} of {nr} missing", k + 1)))?;
-            let v = parse_real(&w).ok_or_else(|| {
-                bad(format!(
-                    "{what}: real argument {} is '{w}', not a number",
-                    k + 1
-                ))
-            })?;
-            rargs.push(v);
-        }
-        out.push(Item::Prim(Prim {
-            modifier,
-            ptype,
-            name: pname,
-            sargs,
-            iargs,
-            rargs,
-            origin,
-        }));
     }
+}
+
+/// A comment line: a `#@mkillum` options line, or any other comment.
+fn comment(l: &str, origin: String) -> Item {
+    let l = l.trim_end_matches('\r');
+    match l.strip_prefix("#@mkillum") {
+        Some(rest) if rest.is_empty() || rest.starts_with([' ', '\t']) => Item::Options {
+            rest: rest.to_string(),
+            origin,
+        },
+        _ => Item::Comment(l.to_string()),
+    }
+}
+
+/// A `!command` line (continued on the next line after a trailing '\\'), without the '!'.
+fn command_line(r: &mut Reader) -> String {
+    let mut cmd = r.rest_of_line();
+    while cmd.ends_with('\\') {
+        cmd.pop();
+        cmd.push('\n');
+        cmd.push_str(&r.rest_of_line());
+    }
+    cmd[1..].trim().to_string()
+}
+
+/// A primitive starting at `origin`: `modifier type identifier`, then its arguments (an
+/// alias has its target only).
+fn primitive(r: &mut Reader, origin: String) -> Result<Prim, Error> {
+    let bad = |what: String| Error::Input {
+        origin: origin.clone(),
+        what,
+    };
+    let modifier = r.word().ok_or_else(|| bad("expected a modifier".into()))?;
+    let ptype = r
+        .word()
+        .ok_or_else(|| bad(format!("'{modifier}': expected a primitive type")))?;
+    let name = r
+        .word()
+        .ok_or_else(|| bad(format!("'{modifier} {ptype}': expected an identifier")))?;
+    let what = format!("{ptype} '{name}'");
+    // `mod alias name reference`: no argument counts.
+    if ptype == "alias" {
+        let target = r
+            .word()
+            .ok_or_else(|| bad(format!("{what}: expected the name it stands for")))?;
+        return Ok(Prim { modifier, ptype, name, sargs: vec![target], iargs: Vec::new(), rargs: Vec::new(), origin });
+    }
+    let ns = count(r, &origin, &what, "string")?;
+    // The count is the file's word: allocate as arguments arrive, not all up front.
+    let mut sargs = Vec::with_capacity(ns.min(64));
+    for k in 0..ns {
+        sargs.push(r.word().ok_or_else(|| {
+            bad(format!("{what}: string argument {} of {ns} missing", k + 1))
+        })?);
+    }
+    let ni = count(r, &origin, &what, "integer")?;
+    let mut iargs = Vec::with_capacity(ni.min(64));
+    for k in 0..ni {
+        let w = r.word().ok_or_else(|| {
+            bad(format!(
+                "{what}: integer argument {} of {ni} missing",
+                k + 1
+            ))
+        })?;
+        if w.parse::<i64>().is_err() {
+            return Err(bad(format!("{what}: integer argument {} is '{w}'", k + 1)));
+        }
+        iargs.push(w);
+    }
+    let nr = count(r, &origin, &what, "real")?;
+    let mut rargs = Vec::with_capacity(nr.min(4096));
+    for k in 0..nr {
+        let w = r
+            .word()
+            .ok_or_else(|| bad(format!("{what}: real argument {} of {nr} missing", k + 1)))?;
+        let v = parse_real(&w).ok_or_else(|| {
+            bad(format!(
+                "{what}: real argument {} is '{w}', not a number",
+                k + 1
+            ))
+        })?;
+        rargs.push(v);
+    }
+    Ok(Prim { modifier, ptype, name, sargs, iargs, rargs, origin })
+}
+
+/// The number of `kind` arguments of primitive `what`.
+fn count(r: &mut Reader, origin: &str, what: &str, kind: &str) -> Result<usize, Error> {
+    let w = r.word().ok_or_else(|| Error::Input {
+        origin: origin.to_string(),
+        what: format!(
+            "{what}: expected the number of {kind} arguments, found the end of the input"
+        ),
+    })?;
+    w.parse::<usize>().map_err(|_| Error::Input {
+        origin: origin.to_string(),
+        what: format!("{what}: expected the number of {kind} arguments, found '{w}'"),
+    })
 }
 
 fn parse_real(w: &str) -> Option<f64> {
