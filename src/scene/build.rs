@@ -52,36 +52,7 @@ impl Scene {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let dir = dir.canonicalize().map_err(io_err(dir))?;
         let mut timings = Vec::new();
-        let mut files: Vec<PathBuf> = Vec::new();
-        let write = |name: &str, text: &str| -> Result<PathBuf, Error> {
-            let p = dir.join(name);
-            crate::fsutil::write_bytes_atomic(&p, text.as_bytes()).map_err(io_err(&p))?;
-            Ok(p)
-        };
-        let sky = match &self.sky {
-            Some(g) => {
-                let t = Instant::now();
-                let sky = g.run(engine)?;
-                files.push(write(
-                    "sky.rad",
-                    &Scene::sky_text_with(&sky, !self.sun_only),
-                )?);
-                timings.push(("gensky".to_string(), t.elapsed()));
-                Some(sky)
-            }
-            None => None,
-        };
-        if self.room.is_some() {
-            files.push(write("room.rad", &self.room_text())?);
-        }
-        let g = self.glazing_text();
-        if !g.is_empty() {
-            files.push(write("glazing.rad", &g)?);
-        }
-        for (stem, text) in &self.texts {
-            files.push(write(&format!("{stem}.rad"), text)?);
-        }
-        files.extend(self.files.iter().cloned());
+        let (sky, mut files) = self.write_files(engine, &dir, &mut timings)?;
         let cfs = self.cfs_surfaces()?;
         let cwd = self.root.clone().unwrap_or_else(|| dir.clone());
         let mut search: Vec<PathBuf> = self.root.iter().cloned().collect();
@@ -97,24 +68,13 @@ impl Scene {
             window: cfs[0].0.clone(),
             what: "cannot find cfsrad's mkillum program (set CFSRAD_MKILLUM)".into(),
         })?;
+        let run = MkillumRun { engine, prog: &prog, options: &opts.mkillum_options, octree: &base, dir: &dir };
         for (name, text) in &cfs {
             let t = Instant::now();
-            let input = write(&format!("{name}_cfs.rad"), text)?;
-            // A fresh directory per window: mkillum never overwrites its data files.
-            let wdir = dir.join(format!("mkillum_{name}"));
-            if wdir.exists() {
-                std::fs::remove_dir_all(&wdir).map_err(io_err(&wdir))?;
-            }
-            std::fs::create_dir_all(&wdir).map_err(io_err(&wdir))?;
-            let (out, log) = run_mkillum(engine, &prog, &opts.mkillum_options, &base, &input, &wdir, &search)
-                .map_err(|what| Error::Mkillum { window: name.clone(), what })?;
-            let illum = write(&format!("{name}_illum.rad"), &out)?;
-            // oconv warns about a file with no objects, which the scene treats as an error.
-            if !out.starts_with(NO_LIGHT) {
-                files.push(illum);
-            }
-            mkillum_log.push((name.clone(), log));
-            search.push(wdir);
+            let w = run.window(name, text, &search)?;
+            files.extend(w.illum);
+            mkillum_log.push((name.clone(), w.log));
+            search.push(w.dir);
             timings.push((format!("mkillum {name}"), t.elapsed()));
         }
         let t = Instant::now();
@@ -129,6 +89,78 @@ impl Scene {
             timings,
             mkillum_log,
         })
+    }
+
+    /// The sky (gensky's, run here), room, glazing and text files written into `dir`, then
+    /// the scene's own files: what oconv reads before any mkillum output.
+    fn write_files(&self, engine: &Engine, dir: &Path, timings: &mut Vec<(String, Duration)>) -> Result<(Option<Sky>, Vec<PathBuf>), Error> {
+        let mut files: Vec<PathBuf> = Vec::new();
+        let sky = match &self.sky {
+            Some(g) => {
+                let t = Instant::now();
+                let sky = g.run(engine)?;
+                files.push(write_file(dir, "sky.rad", &Scene::sky_text_with(&sky, !self.sun_only))?);
+                timings.push(("gensky".to_string(), t.elapsed()));
+                Some(sky)
+            }
+            None => None,
+        };
+        if self.room.is_some() {
+            files.push(write_file(dir, "room.rad", &self.room_text())?);
+        }
+        let g = self.glazing_text();
+        if !g.is_empty() {
+            files.push(write_file(dir, "glazing.rad", &g)?);
+        }
+        for (stem, text) in &self.texts {
+            files.push(write_file(dir, &format!("{stem}.rad"), text)?);
+        }
+        files.extend(self.files.iter().cloned());
+        Ok((sky, files))
+    }
+}
+
+fn write_file(dir: &Path, name: &str, text: &str) -> Result<PathBuf, Error> {
+    let p = dir.join(name);
+    crate::fsutil::write_bytes_atomic(&p, text.as_bytes()).map_err(io_err(&p))?;
+    Ok(p)
+}
+
+/// Our mkillum over the base octree, window by window.
+struct MkillumRun<'a> {
+    engine: &'a Engine,
+    prog: &'a Path,
+    options: &'a RenderOptions,
+    octree: &'a Path,
+    /// The scene's directory.
+    dir: &'a Path,
+}
+
+/// What mkillum made of one window.
+struct Window {
+    /// The illum file, unless mkillum wrote nothing for it.
+    illum: Option<PathBuf>,
+    /// mkillum's standard error.
+    log: String,
+    /// Its data files' directory.
+    dir: PathBuf,
+}
+
+impl MkillumRun<'_> {
+    fn window(&self, name: &str, text: &str, search: &[PathBuf]) -> Result<Window, Error> {
+        let input = write_file(self.dir, &format!("{name}_cfs.rad"), text)?;
+        // A fresh directory per window: mkillum never overwrites its data files.
+        let wdir = self.dir.join(format!("mkillum_{name}"));
+        if wdir.exists() {
+            std::fs::remove_dir_all(&wdir).map_err(io_err(&wdir))?;
+        }
+        std::fs::create_dir_all(&wdir).map_err(io_err(&wdir))?;
+        let (out, log) = run_mkillum(self.engine, self.prog, self.options, self.octree, &input, &wdir, search)
+            .map_err(|what| Error::Mkillum { window: name.to_string(), what })?;
+        let illum = write_file(self.dir, &format!("{name}_illum.rad"), &out)?;
+        // oconv warns about a file with no objects, which the scene treats as an error.
+        let illum = (!out.starts_with(NO_LIGHT)).then_some(illum);
+        Ok(Window { illum, log, dir: wdir })
     }
 }
 

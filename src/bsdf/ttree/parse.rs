@@ -163,101 +163,131 @@ pub fn read_str(text: &str, file: &str) -> Result<TreeFile, Error> {
     let cx = Ctx { text, file };
     let mut r = quick_xml::Reader::from_str(text);
     r.config_mut().check_end_names = true;
-    let mut stack: Vec<(String, usize)> = Vec::new();
-    let mut buf = String::new();
-    let mut data: Option<(usize, usize)> = None; // byte range of ScatteringData text
-    let mut ndim = None;
-    let mut material = Material::default();
-    let mut notes = Vec::new();
-    let mut wavelength: Option<String> = None;
-    let mut dir: Option<(String, usize)> = None;
-    let mut basis: Option<String> = None;
-    let mut blocks: Vec<TreeBlock> = Vec::new();
-    let mut negatives = 0;
+    let mut st = ReadState::default();
     loop {
         let at = r.buffer_position() as usize;
         let ev = r.read_event().map_err(|e| cx.err((r.error_position() as usize).min(text.len()), format!("malformed XML: {e}")))?;
         match ev {
-            Event::Start(e) => {
-                let name = e.local_name().as_ref().to_string();
-                buf.clear();
-                if name == "WavelengthDataBlock" {
-                    dir = None;
-                    basis = None;
-                    data = None;
-                }
-                stack.push((name, at));
-            }
+            Event::Start(e) => st.start(e.local_name().as_ref().to_string(), at),
             Event::Text(t) => {
                 let raw = t.into_inner();
                 let s: &str = match &raw {
                     std::borrow::Cow::Borrowed(s) => s,
                     std::borrow::Cow::Owned(s) => s.as_str(),
                 };
-                if stack.last().is_some_and(|(n, _)| n == "ScatteringData") {
-                    let off = (s.as_ptr() as usize).wrapping_sub(text.as_ptr() as usize);
-                    let off = if off <= text.len() { off } else { at };
-                    data = Some(match data {
-                        Some((a, _)) => (a, off + s.len()),
-                        None => (off, off + s.len()),
-                    });
-                } else {
-                    buf.push_str(s);
-                }
+                st.text(text, s, at);
             }
-            Event::End(_) => {
-                let (name, start) = stack.pop().expect("quick-xml checks end names");
-                let parent = stack.last().map(|s| s.0.as_str());
-                let t = std::mem::take(&mut buf).trim().to_string();
-                match (name.as_str(), parent) {
-                    ("IncidentDataStructure", _) => {
-                        ndim = Some(match t.as_str() {
-                            "TensorTree3" => 3,
-                            "TensorTree4" => 4,
-                            s => return Err(cx.err(start, format!("IncidentDataStructure '{s}': expected TensorTree3 or TensorTree4"))),
-                        })
-                    }
-                    ("Name", Some("Material")) => material.name = t,
-                    ("Manufacturer", Some("Material")) => material.manufacturer = t,
-                    ("DeviceType", Some("Material")) => material.device_type = t,
-                    ("Wavelength", Some("WavelengthData")) => wavelength = Some(t),
-                    ("WavelengthDataDirection", _) => dir = Some((t, start)),
-                    ("AngleBasis", Some("WavelengthDataBlock")) => basis = Some(t),
-                    ("WavelengthDataBlock", _) => {
-                        let w = wavelength.clone().unwrap_or_default();
-                        if w != "Visible" {
-                            let what = if w == "CIE-u" || w == "CIE-v" { "colour" } else { "not photopic" };
-                            let n = format!("'{w}' block ignored ({what}; Visible drives luminance)");
-                            if !notes.contains(&n) {
-                                notes.push(n);
-                            }
-                            continue;
-                        }
-                        let p = Pending { dir: dir.take(), basis: basis.take(), data: data.take() };
-                        let (block, neg) = visible_block(&cx, ndim, p, start, &blocks)?;
-                        negatives += neg;
-                        blocks.push(block);
-                    }
-                    _ => {}
-                }
-            }
+            Event::End(_) => st.end(&cx)?,
             Event::Eof => break,
             _ => {}
         }
     }
-    if let Some((name, at)) = stack.last() {
-        return Err(cx.err(text.len(), format!("file ends inside <{name}> (opened at line {})", line_col(text, *at).0)));
+    st.finish(&cx)
+}
+
+/// What the reader has collected so far.
+#[derive(Default)]
+struct ReadState {
+    /// Open elements: name and offset.
+    stack: Vec<(String, usize)>,
+    /// Text of the innermost element.
+    buf: String,
+    /// Byte range of the ScatteringData text.
+    data: Option<(usize, usize)>,
+    ndim: Option<usize>,
+    material: Material,
+    notes: Vec<String>,
+    wavelength: Option<String>,
+    dir: Option<(String, usize)>,
+    basis: Option<String>,
+    blocks: Vec<TreeBlock>,
+    negatives: usize,
+}
+
+impl ReadState {
+    fn start(&mut self, name: String, at: usize) {
+        self.buf.clear();
+        if name == "WavelengthDataBlock" {
+            self.dir = None;
+            self.basis = None;
+            self.data = None;
+        }
+        self.stack.push((name, at));
     }
-    let Some(ndim) = ndim else {
-        return Err(Error::invalid(file, "missing IncidentDataStructure"));
-    };
-    if blocks.is_empty() {
-        return Err(Error::invalid(file, "no Visible tensor-tree block"));
+
+    /// Text `s` of the file `text`: a tree's is kept as its byte range (it may be large).
+    fn text(&mut self, text: &str, s: &str, at: usize) {
+        if self.stack.last().is_some_and(|(n, _)| n == "ScatteringData") {
+            let off = (s.as_ptr() as usize).wrapping_sub(text.as_ptr() as usize);
+            let off = if off <= text.len() { off } else { at };
+            self.data = Some(match self.data {
+                Some((a, _)) => (a, off + s.len()),
+                None => (off, off + s.len()),
+            });
+        } else {
+            self.buf.push_str(s);
+        }
     }
-    if negatives > 0 {
-        notes.push(format!("{negatives} negative values read as 0 (as Radiance does)"));
+
+    fn end(&mut self, cx: &Ctx) -> Result<(), Error> {
+        let (name, start) = self.stack.pop().expect("quick-xml checks end names");
+        let parent = self.stack.last().map(|s| s.0.as_str());
+        let t = std::mem::take(&mut self.buf).trim().to_string();
+        match (name.as_str(), parent) {
+            ("IncidentDataStructure", _) => {
+                self.ndim = Some(match t.as_str() {
+                    "TensorTree3" => 3,
+                    "TensorTree4" => 4,
+                    s => return Err(cx.err(start, format!("IncidentDataStructure '{s}': expected TensorTree3 or TensorTree4"))),
+                })
+            }
+            ("Name", Some("Material")) => self.material.name = t,
+            ("Manufacturer", Some("Material")) => self.material.manufacturer = t,
+            ("DeviceType", Some("Material")) => self.material.device_type = t,
+            ("Wavelength", Some("WavelengthData")) => self.wavelength = Some(t),
+            ("WavelengthDataDirection", _) => self.dir = Some((t, start)),
+            ("AngleBasis", Some("WavelengthDataBlock")) => self.basis = Some(t),
+            ("WavelengthDataBlock", _) => self.block_end(cx, start)?,
+            _ => {}
+        }
+        Ok(())
     }
-    Ok(TreeFile { material, ndim, blocks, notes })
+
+    /// A WavelengthDataBlock closes at `start`: a Visible one is a tree; another is noted.
+    fn block_end(&mut self, cx: &Ctx, start: usize) -> Result<(), Error> {
+        let w = self.wavelength.clone().unwrap_or_default();
+        if w != "Visible" {
+            let what = if w == "CIE-u" || w == "CIE-v" { "colour" } else { "not photopic" };
+            let n = format!("'{w}' block ignored ({what}; Visible drives luminance)");
+            if !self.notes.contains(&n) {
+                self.notes.push(n);
+            }
+            return Ok(());
+        }
+        let p = Pending { dir: self.dir.take(), basis: self.basis.take(), data: self.data.take() };
+        let (block, neg) = visible_block(cx, self.ndim, p, start, &self.blocks)?;
+        self.negatives += neg;
+        self.blocks.push(block);
+        Ok(())
+    }
+
+    fn finish(self, cx: &Ctx) -> Result<TreeFile, Error> {
+        let (text, file) = (cx.text, cx.file);
+        if let Some((name, at)) = self.stack.last() {
+            return Err(cx.err(text.len(), format!("file ends inside <{name}> (opened at line {})", line_col(text, *at).0)));
+        }
+        let Some(ndim) = self.ndim else {
+            return Err(Error::invalid(file, "missing IncidentDataStructure"));
+        };
+        if self.blocks.is_empty() {
+            return Err(Error::invalid(file, "no Visible tensor-tree block"));
+        }
+        let mut notes = self.notes;
+        if self.negatives > 0 {
+            notes.push(format!("{} negative values read as 0 (as Radiance does)", self.negatives));
+        }
+        Ok(TreeFile { material: self.material, ndim, blocks: self.blocks, notes })
+    }
 }
 
 /// What a WavelengthDataBlock has collected when it closes.
