@@ -1,7 +1,7 @@
 //! One (date, variant) of the demo: the LESO office's model (`model::leso`) under the
 //! date's noon sky, run by `crate::run` like any user's model.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, anyhow};
@@ -83,61 +83,84 @@ fn values(g: &Grid, lux: Vec<f64>) -> GridValues {
     GridValues { nx: g.nx, ny: g.ny, points: g.points(), values: lux }
 }
 
-#[allow(clippy::too_many_arguments)]
-pub fn run_job(engine: &Engine, st: &Settings, spacing: f64, work: &Path, month: u32, day: u32, variant: &str, xml: Option<&Path>, pb: &ProgressBar) -> JobResult {
-    let mut r = JobResult::default();
-    if let Err(e) = job(engine, st, spacing, work, month, day, variant, xml, pb, &mut r) {
-        r.error = Some(format!("{e:#}"));
-    }
-    r
+/// One (date, variant) to run.
+pub struct Job<'a> {
+    pub engine: &'a Engine,
+    pub settings: &'a Settings,
+    /// Grid spacing (m).
+    pub spacing: f64,
+    /// Its own working directory.
+    pub work: PathBuf,
+    pub month: u32,
+    pub day: u32,
+    /// "cfs" or "glass".
+    pub variant: &'a str,
+    /// The sample's BSDF file (None when it could not be made).
+    pub xml: Option<&'a Path>,
 }
 
-#[allow(clippy::too_many_arguments)]
-fn job(engine: &Engine, st: &Settings, spacing: f64, work: &Path, month: u32, day: u32, variant: &str, xml: Option<&Path>, pb: &ProgressBar, r: &mut JobResult) -> anyhow::Result<()> {
-    let mut model = office_model(&work.join("model"), variant, xml, spacing)?;
-    let g = sky(month, day).run(engine)?;
-    let msky = MomentSky { text: Scene::sky_text(&g), source: format!("gensky {}", sky(month, day).args().join(" ")), sun_direction: g.sun_direction, sun_altitude: g.sun_altitude, rotation: 0.0 };
-    r.sun_altitude = g.sun_altitude;
-    r.sun_azimuth = g.sun_azimuth;
-    r.sun_direction = g.sun_direction;
-    r.sun_incident_upper = sun_on_upper_window(&g.text);
-    let opts = Options { method: Method::Mkillum, settings: st.clone(), variants: vec![] };
-    pb.set_message(format!("{variant}: scene{}", if variant == "cfs" { " + mkillum" } else { "" }));
-    let p = run::prepare(engine, &mut model, &msky, &opts, &work.join("moment"))?;
-    r.times.extend(p.timings.iter().map(|(k, t)| (k.clone(), secs(*t))));
-    pb.inc(1);
-    pb.set_message(format!("{variant}: rpict"));
-    let t = Instant::now();
-    let view = model.views.first().context("the office model has no view")?;
-    r.picture = Some(p.render(engine, &view.args, st.x, st.y, &st.render, &work.join("view.hdr"))?);
-    r.times.push(("rpict".into(), secs(t.elapsed().as_secs_f64())));
-    pb.inc(1);
-    pb.set_message(format!("{variant}: rtrace grids"));
-    let t = Instant::now();
-    let [wp, ce, fl] = grids(spacing);
-    r.workplane = Some(values(&wp, p.illuminance(engine, &sensors(&wp), &st.grid)?));
-    r.ceiling = Some(values(&ce, p.illuminance(engine, &sensors(&ce), &st.grid)?));
-    r.floor = Some(values(&fl, p.illuminance(engine, &sensors(&fl), &st.grid)?));
-    r.times.push(("rtrace grids".into(), secs(t.elapsed().as_secs_f64())));
-    pb.inc(1);
-    // The sun alone: no sky glows, direct calculation only, the lower window closed.
-    pb.set_message(format!("{variant}: sun only"));
-    let t = Instant::now();
-    let mut sun_model = lower_closed(&model)?;
-    let sun_sky = MomentSky { text: format!("{}\n", g.text.trim_end()), source: "gensky's sun alone".into(), ..msky.clone() };
-    let mut sun_st = st.clone();
-    sun_st.mkillum.samples = st.mkillum.samples.min(2000);
-    let sun_opts = Options { settings: sun_st, ..opts };
-    let sp = run::prepare(engine, &mut sun_model, &sun_sky, &sun_opts, &work.join("sun_only"))?;
-    let direct = RenderOptions { ab: Some(0), ..Default::default() };
-    let mut flux = 0.0;
-    for g in Grid::room_surfaces(&room(), 0.05) {
-        let e = sp.illuminance(engine, &sensors(&g), &direct)?;
-        flux += e.iter().sum::<f64>() * g.dx * g.dy;
+impl Job<'_> {
+    /// Runs the job; a failure is the result's `error`, with what it had made until then.
+    pub fn run(&self, pb: &ProgressBar) -> JobResult {
+        let mut r = JobResult::default();
+        if let Err(e) = self.steps(pb, &mut r) {
+            r.error = Some(format!("{e:#}"));
+        }
+        r
     }
-    r.sun_flux_upper = Some(flux);
-    r.times.push(("sun-only run".into(), secs(t.elapsed().as_secs_f64())));
-    pb.inc(1);
-    Ok(())
-}
 
+    fn steps(&self, pb: &ProgressBar, r: &mut JobResult) -> anyhow::Result<()> {
+        let (engine, st, variant) = (self.engine, self.settings, self.variant);
+        let mut model = office_model(&self.work.join("model"), variant, self.xml, self.spacing)?;
+        let g = sky(self.month, self.day).run(engine)?;
+        let msky = MomentSky { text: Scene::sky_text(&g), source: format!("gensky {}", sky(self.month, self.day).args().join(" ")), sun_direction: g.sun_direction, sun_altitude: g.sun_altitude, rotation: 0.0 };
+        r.sun_altitude = g.sun_altitude;
+        r.sun_azimuth = g.sun_azimuth;
+        r.sun_direction = g.sun_direction;
+        r.sun_incident_upper = sun_on_upper_window(&g.text);
+        let opts = Options { method: Method::Mkillum, settings: st.clone(), variants: vec![] };
+        pb.set_message(format!("{variant}: scene{}", if variant == "cfs" { " + mkillum" } else { "" }));
+        let p = run::prepare(engine, &mut model, &msky, &opts, &self.work.join("moment"))?;
+        r.times.extend(p.timings.iter().map(|(k, t)| (k.clone(), secs(*t))));
+        pb.inc(1);
+        pb.set_message(format!("{variant}: rpict"));
+        let t = Instant::now();
+        let view = model.views.first().context("the office model has no view")?;
+        r.picture = Some(p.render(engine, &view.args, st.x, st.y, &st.render, &self.work.join("view.hdr"))?);
+        r.times.push(("rpict".into(), secs(t.elapsed().as_secs_f64())));
+        pb.inc(1);
+        pb.set_message(format!("{variant}: rtrace grids"));
+        let t = Instant::now();
+        let [wp, ce, fl] = grids(self.spacing);
+        r.workplane = Some(values(&wp, p.illuminance(engine, &sensors(&wp), &st.grid)?));
+        r.ceiling = Some(values(&ce, p.illuminance(engine, &sensors(&ce), &st.grid)?));
+        r.floor = Some(values(&fl, p.illuminance(engine, &sensors(&fl), &st.grid)?));
+        r.times.push(("rtrace grids".into(), secs(t.elapsed().as_secs_f64())));
+        pb.inc(1);
+        pb.set_message(format!("{variant}: sun only"));
+        let t = Instant::now();
+        r.sun_flux_upper = Some(self.sun_flux(&model, &g, &msky, opts)?);
+        r.times.push(("sun-only run".into(), secs(t.elapsed().as_secs_f64())));
+        pb.inc(1);
+        Ok(())
+    }
+
+    /// The sun alone: no sky glows, direct calculation only, the lower window closed; the
+    /// flux (lm) landing on the room's surfaces.
+    fn sun_flux(&self, model: &Model, g: &crate::radiance::gensky::Sky, msky: &MomentSky, opts: Options) -> anyhow::Result<f64> {
+        let (engine, st) = (self.engine, self.settings);
+        let mut sun_model = lower_closed(model)?;
+        let sun_sky = MomentSky { text: format!("{}\n", g.text.trim_end()), source: "gensky's sun alone".into(), ..msky.clone() };
+        let mut sun_st = st.clone();
+        sun_st.mkillum.samples = st.mkillum.samples.min(2000);
+        let sun_opts = Options { settings: sun_st, ..opts };
+        let sp = run::prepare(engine, &mut sun_model, &sun_sky, &sun_opts, &self.work.join("sun_only"))?;
+        let direct = RenderOptions { ab: Some(0), ..Default::default() };
+        let mut flux = 0.0;
+        for g in Grid::room_surfaces(&room(), 0.05) {
+            let e = sp.illuminance(engine, &sensors(&g), &direct)?;
+            flux += e.iter().sum::<f64>() * g.dx * g.dy;
+        }
+        Ok(flux)
+    }
+}

@@ -1,5 +1,7 @@
-//! The demo's page (index.html) from its summary.
+//! The demo's page (index.html) from its summary: the summary's figures formatted here
+//! ([`View`]), laid out by the template `page.html` (minijinja), every value HTML-escaped.
 
+use serde::Serialize;
 use serde_json::{Value, json};
 
 use super::{GLASS_T, VARIANTS, room};
@@ -34,176 +36,186 @@ fn num(v: &Value, digits: usize) -> String {
     }
 }
 
+fn text(v: &Value) -> String {
+    v.as_str().unwrap_or("").to_string()
+}
+
+/// What the page shows, formatted.
+#[derive(Serialize)]
+struct View {
+    title: String,
+    quick: bool,
+    complete: bool,
+    sample: SampleView,
+    share_definition: String,
+    sun_definition: String,
+    variant_labels: Vec<&'static str>,
+    dates: Vec<DateView>,
+    assumptions: Vec<String>,
+    engine: String,
+    total_seconds: String,
+}
+
+#[derive(Serialize)]
+struct SampleView {
+    files: String,
+    description: String,
+    xml: String,
+    matrix: String,
+    tau_normal: String,
+    error: Option<String>,
+}
+
+#[derive(Serialize)]
+struct DateView {
+    label: String,
+    tau_sample: String,
+    sun_altitude: String,
+    sun_azimuth: String,
+    gensky: String,
+    sun_on_upper: String,
+    variants: Vec<VariantView>,
+    /// Rows of pictures: a cell per variant.
+    figures: Vec<Vec<Figure>>,
+}
+
+#[derive(Serialize)]
+struct VariantView {
+    key: &'static str,
+    workplane_mean: String,
+    workplane_min: String,
+    workplane_max: String,
+    uniformity: String,
+    ceiling_mean: String,
+    ceiling_share: String,
+    sun_through: String,
+    /// Share of the sun on the upper window that goes through it.
+    sun_share: String,
+    times: String,
+    /// The CSV and HDR files: (href, name).
+    links: Vec<Link>,
+}
+
+#[derive(Serialize)]
+struct Link {
+    href: String,
+    name: String,
+}
+
+/// A picture of a variant, or why there is none.
+#[derive(Serialize)]
+struct Figure {
+    variant: &'static str,
+    caption: &'static str,
+    src: Option<String>,
+    error: Option<String>,
+}
+
+/// The pictures of each variant: the summary's key and the caption.
+const FIGURES: [(&str, &str); 3] = [
+    ("png", "interior view from the façade into the room, east on the right (same exposure for both)"),
+    ("luminance_png", "luminance, false colour (cd/m²)"),
+    ("workplane_png", "work-plane illuminance at 0.8 m (lux)"),
+];
+
+impl View {
+    fn of(s: &Value) -> View {
+        let sm = &s["sample"];
+        View {
+            title: text(&s["title"]),
+            quick: s["quick"].as_bool() == Some(true),
+            complete: s["complete"].as_bool() == Some(true),
+            sample: SampleView {
+                files: sm["files"].to_string(),
+                description: text(&sm["description"]),
+                xml: text(&sm["xml"]),
+                matrix: text(&sm["matrix"]),
+                tau_normal: num(&sm["tau_normal"], 3),
+                error: sm["error"].as_str().map(str::to_string),
+            },
+            share_definition: text(&s["share_definition"]),
+            sun_definition: text(&s["sun_definition"]),
+            variant_labels: VARIANTS.iter().map(|(_, l)| *l).collect(),
+            dates: s["dates"].as_array().into_iter().flatten().map(DateView::of).collect(),
+            assumptions: s["assumptions"].as_array().into_iter().flatten().map(text).collect(),
+            engine: text(&s["engine"]),
+            total_seconds: format!("{:.1}", s["total_seconds"].as_f64().unwrap_or(0.0)),
+        }
+    }
+}
+
+impl DateView {
+    fn of(d: &Value) -> DateView {
+        let figures = FIGURES
+            .iter()
+            .map(|&(file, caption)| {
+                VARIANTS
+                    .iter()
+                    .map(|&(vk, _)| {
+                        let v = &d["variants"][vk];
+                        let src = v["files"][file].as_str().map(str::to_string);
+                        let error = v["error"].as_str().map(str::to_string);
+                        Figure { variant: vk, caption, src, error }
+                    })
+                    .collect()
+            })
+            .collect();
+        DateView {
+            label: text(&d["label"]),
+            tau_sample: num(&d["tau_sample_for_sun"], 3),
+            sun_altitude: num(&d["sun_altitude_deg"], 1),
+            sun_azimuth: num(&d["sun_azimuth_deg_west_of_south"], 1),
+            gensky: text(&d["gensky"]),
+            sun_on_upper: num(&d["sun_on_upper_window_lm"], 0),
+            variants: VARIANTS.iter().map(|&(vk, _)| VariantView::of(vk, &d["variants"][vk], d)).collect(),
+            figures,
+        }
+    }
+}
+
+impl VariantView {
+    fn of(key: &'static str, v: &Value, d: &Value) -> VariantView {
+        let sun_share = match (v["sun_through_upper_window_lm"].as_f64(), d["sun_on_upper_window_lm"].as_f64()) {
+            (Some(a), Some(b)) if b > 0.0 => format!("{:.3}", a / b),
+            _ => "–".into(),
+        };
+        let times: Vec<String> = v["times_s"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|t| format!("{} {:.1} s", t["step"].as_str().unwrap_or(""), t["seconds"].as_f64().unwrap_or(0.0)))
+            .collect();
+        let links = v["files"]
+            .as_object()
+            .into_iter()
+            .flatten()
+            .filter(|(k, _)| k.ends_with("csv") || *k == "hdr")
+            .map(|(k, f)| Link { href: text(f), name: k.clone() })
+            .collect();
+        VariantView {
+            key,
+            workplane_mean: num(&v["workplane"]["mean_lux"], 0),
+            workplane_min: num(&v["workplane"]["min_lux"], 0),
+            workplane_max: num(&v["workplane"]["max_lux"], 0),
+            uniformity: num(&v["workplane"]["uniformity"], 3),
+            ceiling_mean: num(&v["ceiling"]["mean_lux"], 0),
+            ceiling_share: num(&v["ceiling_share"], 3),
+            sun_through: num(&v["sun_through_upper_window_lm"], 0),
+            sun_share,
+            times: times.join(", "),
+            links,
+        }
+    }
+}
+
 /// index.html: everything side by side.
-pub fn page(s: &Value) -> String {
-    let mut h = String::new();
-    h += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>cfsrad demo: LESO office</title>\n<style>\n";
-    h +=
-        "body{font-family:DejaVu Sans,Arial,sans-serif;margin:1.5em;max-width:1400px;color:#222}\n";
-    h += "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:4px 8px;vertical-align:top}\n";
-    h += "th{background:#eee}.err{color:#b00;font-weight:bold;white-space:pre-wrap}.warn{background:#fff3cd;padding:0.6em;border:1px solid #e0c060}\n";
-    h += "img{width:100%;max-width:660px;display:block}table.pair{table-layout:fixed;width:100%}figure{margin:0}figcaption{font-size:85%;color:#555}\n</style></head><body>\n";
-    h += &format!("<h1>{}</h1>\n", esc(s["title"].as_str().unwrap_or("")));
-    h += "<p class=\"warn\"><b>Synthetic sample.</b> The complex fenestration system shown here is a <b>synthetic Lumitop-like</b> BTDF data set generated by <code>cfsrad synth</code>, not EPFL's measured Lumitop data. Room, materials and sky are assumptions listed below.</p>\n";
-    if s["quick"].as_bool() == Some(true) {
-        h += "<p><b>Quick run</b> (<code>--quick</code>): small pictures, few samples; values are noisy.</p>\n";
-    }
-    if s["complete"].as_bool() != Some(true) {
-        h += "<p class=\"err\">Some steps failed; see the messages below.</p>\n";
-    }
-    let sm = &s["sample"];
-    h += "<h2>The sample</h2>\n<table>";
-    h += &format!(
-        "<tr><th>data</th><td>{} IEA 21 files ({})</td></tr>",
-        sm["files"],
-        esc(sm["description"].as_str().unwrap_or(""))
-    );
-    h += &format!(
-        "<tr><th>converted</th><td><code>{}</code>, {}</td></tr>",
-        esc(sm["xml"].as_str().unwrap_or("")),
-        esc(sm["matrix"].as_str().unwrap_or(""))
-    );
-    h += &format!(
-        "<tr><th>transmittance at normal incidence</th><td>{}</td></tr>",
-        num(&sm["tau_normal"], 3)
-    );
-    for d in s["dates"].as_array().into_iter().flatten() {
-        h += &format!(
-            "<tr><th>transmittance for the noon sun, {}</th><td>{}</td></tr>",
-            esc(d["label"].as_str().unwrap_or("")),
-            num(&d["tau_sample_for_sun"], 3)
-        );
-    }
-    if let Some(e) = sm["error"].as_str() {
-        h += &format!("<tr><th>error</th><td class=\"err\">{}</td></tr>", esc(e));
-    }
-    h += "</table>\n";
-    h += "<h2>Results at 12:00 CET</h2>\n";
-    h += &format!(
-        "<p>{}.<br>{}.</p>\n",
-        esc(s["share_definition"].as_str().unwrap_or("")),
-        esc(s["sun_definition"].as_str().unwrap_or(""))
-    );
-    h += "<table><tr><th>date</th><th>sun</th><th>variant</th><th>work plane mean / min / max (lx)</th><th>uniformity</th><th>ceiling mean (lx)</th><th>ceiling share</th><th>sun through upper window (lm)</th><th>share of the sun on it</th></tr>\n";
-    for d in s["dates"].as_array().into_iter().flatten() {
-        for (k, (vk, _)) in VARIANTS.iter().enumerate() {
-            let v = &d["variants"][vk];
-            h += "<tr>";
-            if k == 0 {
-                h += &format!(
-                    "<td rowspan=\"2\">{}</td><td rowspan=\"2\">altitude {}°, azimuth {}° (west of south)</td>",
-                    esc(d["label"].as_str().unwrap_or("")),
-                    num(&d["sun_altitude_deg"], 1),
-                    num(&d["sun_azimuth_deg_west_of_south"], 1)
-                );
-            }
-            h += &format!(
-                "<td>{vk}</td><td>{} / {} / {}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                num(&v["workplane"]["mean_lux"], 0),
-                num(&v["workplane"]["min_lux"], 0),
-                num(&v["workplane"]["max_lux"], 0),
-                num(&v["workplane"]["uniformity"], 3),
-                num(&v["ceiling"]["mean_lux"], 0),
-                num(&v["ceiling_share"], 3),
-                num(&v["sun_through_upper_window_lm"], 0),
-                match (
-                    v["sun_through_upper_window_lm"].as_f64(),
-                    d["sun_on_upper_window_lm"].as_f64()
-                ) {
-                    (Some(a), Some(b)) if b > 0.0 => format!("{:.3}", a / b),
-                    _ => "–".into(),
-                }
-            );
-        }
-    }
-    h += "</table>\n";
-    for d in s["dates"].as_array().into_iter().flatten() {
-        h += &format!(
-            "<h2>{}</h2>\n<p><code>gensky {}</code>: sun at {}° altitude, {}° west of south; {} lm of direct sun fall on the upper window from outside.</p>\n<table class=\"pair\"><tr>",
-            esc(d["label"].as_str().unwrap_or("")),
-            esc(d["gensky"].as_str().unwrap_or("")),
-            num(&d["sun_altitude_deg"], 1),
-            num(&d["sun_azimuth_deg_west_of_south"], 1),
-            num(&d["sun_on_upper_window_lm"], 0)
-        );
-        for (vk, label) in VARIANTS {
-            h += &format!("<th>{}</th>", esc(label));
-            let _ = vk;
-        }
-        h += "</tr>\n";
-        for (file, cap) in [
-            (
-                "png",
-                "interior view from the façade into the room, east on the right (same exposure for both)",
-            ),
-            ("luminance_png", "luminance, false colour (cd/m²)"),
-            ("workplane_png", "work-plane illuminance at 0.8 m (lux)"),
-        ] {
-            h += "<tr>";
-            for (vk, _) in VARIANTS {
-                let v = &d["variants"][vk];
-                match v["files"][file].as_str() {
-                    Some(f) => {
-                        h += &format!(
-                            "<td><figure><img src=\"{}\" alt=\"{} {}\"><figcaption>{}</figcaption></figure></td>",
-                            esc(f),
-                            esc(vk),
-                            esc(cap),
-                            esc(cap)
-                        )
-                    }
-                    None => match v["error"].as_str() {
-                        Some(e) => h += &format!("<td class=\"err\">{}</td>", esc(e)),
-                        None => h += "<td>–</td>",
-                    },
-                }
-            }
-            h += "</tr>\n";
-        }
-        h += "<tr>";
-        for (vk, _) in VARIANTS {
-            let v = &d["variants"][vk];
-            let times: Vec<String> = v["times_s"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .map(|t| {
-                    format!(
-                        "{} {:.1} s",
-                        t["step"].as_str().unwrap_or(""),
-                        t["seconds"].as_f64().unwrap_or(0.0)
-                    )
-                })
-                .collect();
-            let links: Vec<String> = v["files"]
-                .as_object()
-                .into_iter()
-                .flatten()
-                .filter(|(k, _)| k.ends_with("csv") || *k == "hdr")
-                .map(|(k, f)| {
-                    format!(
-                        "<a href=\"{}\">{}</a>",
-                        esc(f.as_str().unwrap_or("")),
-                        esc(k)
-                    )
-                })
-                .collect();
-            h += &format!(
-                "<td><small>{}<br>files: {}</small></td>",
-                esc(&times.join(", ")),
-                links.join(" ")
-            );
-        }
-        h += "</tr></table>\n";
-    }
-    h += "<h2>Assumptions</h2>\n<ul>\n";
-    for a in s["assumptions"].as_array().into_iter().flatten() {
-        h += &format!("<li>{}</li>\n", esc(a.as_str().unwrap_or("")));
-    }
-    h += &format!(
-        "</ul>\n<p><small>Engine: {}. Total time {:.1} s. Data: <a href=\"summary.json\">summary.json</a>.</small></p>\n</body></html>\n",
-        esc(s["engine"].as_str().unwrap_or("")),
-        s["total_seconds"].as_f64().unwrap_or(0.0)
-    );
-    h
+pub fn page(s: &Value) -> Result<String, minijinja::Error> {
+    let mut env = minijinja::Environment::new();
+    env.set_syntax(minijinja::syntax::SyntaxConfig::builder().trim_blocks(true).lstrip_blocks(true).keep_trailing_newline(true).build()?);
+    // Every value is text: escaped as HTML, the page's own markup is the template's.
+    env.set_formatter(|out, _state, value| {
+        let s = value.as_str().map_or_else(|| value.to_string(), esc);
+        out.write_str(&s).map_err(minijinja::Error::from)
+    });
+    env.template_from_str(include_str!("page.html"))?.render(minijinja::Value::from(minijinja::value::Serde(View::of(s))))
 }
