@@ -15,6 +15,13 @@ pub mod synth;
 
 use clap::{Parser, Subcommand};
 
+/// A command that is a group of subcommands `W` (`cfsrad plan run`, `cfsrad stage run`).
+#[derive(clap::Args, Debug)]
+pub struct Group<W: Subcommand> {
+    #[command(subcommand)]
+    pub what: W,
+}
+
 #[derive(Parser, Debug)]
 #[command(name = "cfsrad", version, about = "Complex fenestration systems in Radiance from measured BTDF data")]
 pub struct Cli {

@@ -53,11 +53,7 @@ impl RunFlags {
     }
 }
 
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    #[command(subcommand)]
-    pub what: What,
-}
+pub type Args = super::Group<What>;
 
 #[derive(clap::Subcommand, Debug)]
 pub enum What {

@@ -2,11 +2,7 @@
 
 use std::path::PathBuf;
 
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    #[command(subcommand)]
-    pub what: What,
-}
+pub type Args = super::Group<What>;
 
 #[derive(clap::Subcommand, Debug)]
 pub enum What {

@@ -24,6 +24,21 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+/// The builder methods the wrappers share: `search` (a directory on RAYPATH, before the
+/// engine's library) and `cwd` (where the program runs).
+macro_rules! search_and_cwd {
+    () => {
+        pub fn search(mut self, dir: impl Into<PathBuf>) -> Self {
+            self.search.push(dir.into());
+            self
+        }
+        pub fn cwd(mut self, dir: impl Into<PathBuf>) -> Self {
+            self.cwd = Some(dir.into());
+            self
+        }
+    };
+}
+
 pub mod gensky;
 pub mod getinfo;
 pub mod oconv;
@@ -111,6 +126,16 @@ impl<'a> Run<'a> {
     pub fn cwd(mut self, dir: &Path) -> Self {
         self.cwd = Some(dir.to_path_buf());
         self
+    }
+    /// A wrapper's search directories and working directory.
+    pub fn place(mut self, search: &[PathBuf], cwd: Option<&Path>) -> Self {
+        for d in search {
+            self = self.search(d);
+        }
+        match cwd {
+            Some(c) => self.cwd(c),
+            None => self,
+        }
     }
 
     pub fn command(&self) -> Command {

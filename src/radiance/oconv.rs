@@ -28,24 +28,11 @@ impl Oconv {
         self.stdin_text = Some(t.into());
         self
     }
-    pub fn search(mut self, dir: impl Into<PathBuf>) -> Self {
-        self.search.push(dir.into());
-        self
-    }
-    pub fn cwd(mut self, dir: impl Into<PathBuf>) -> Self {
-        self.cwd = Some(dir.into());
-        self
-    }
+    search_and_cwd!();
 
     /// Writes the octree to `out` (atomically).
     pub fn build(&self, engine: &Engine, out: &Path) -> Result<(), Error> {
-        let mut run = Run::new(engine, "oconv").arg("-f");
-        for d in &self.search {
-            run = run.search(d);
-        }
-        if let Some(c) = &self.cwd {
-            run = run.cwd(c);
-        }
+        let mut run = Run::new(engine, "oconv").arg("-f").place(&self.search, self.cwd.as_deref());
         run = run.args(self.inputs.iter().map(|p| p.as_os_str().to_os_string()));
         if self.stdin_text.is_some() {
             run = run.arg("-");

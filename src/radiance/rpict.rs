@@ -77,14 +77,7 @@ impl Rpict {
         self.options = o;
         self
     }
-    pub fn search(mut self, dir: impl Into<PathBuf>) -> Self {
-        self.search.push(dir.into());
-        self
-    }
-    pub fn cwd(mut self, dir: impl Into<PathBuf>) -> Self {
-        self.cwd = Some(dir.into());
-        self
-    }
+    search_and_cwd!();
 
     pub fn args(&self) -> Vec<String> {
         let mut a = self.view.args();
@@ -99,13 +92,7 @@ impl Rpict {
 
     /// Renders to `out` (a Radiance HDR picture, written atomically).
     pub fn render(&self, engine: &Engine, out: &Path) -> Result<(), Error> {
-        let mut run = Run::new(engine, "rpict").args(self.args());
-        for d in &self.search {
-            run = run.search(d);
-        }
-        if let Some(c) = &self.cwd {
-            run = run.cwd(c);
-        }
+        let run = Run::new(engine, "rpict").args(self.args()).place(&self.search, self.cwd.as_deref());
         let o = run.output(None)?;
         crate::fsutil::write_bytes_atomic(out, &o.stdout).map_err(|source| Error::Io { path: out.to_path_buf(), source })
     }

@@ -57,14 +57,7 @@ impl Rtrace {
         self.nproc = n.max(1);
         self
     }
-    pub fn search(mut self, dir: impl Into<PathBuf>) -> Self {
-        self.search.push(dir.into());
-        self
-    }
-    pub fn cwd(mut self, dir: impl Into<PathBuf>) -> Self {
-        self.cwd = Some(dir.into());
-        self
-    }
+    search_and_cwd!();
 
     /// Floats per ray in the output.
     pub fn values_per_ray(&self) -> Result<usize, Error> {

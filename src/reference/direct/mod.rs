@@ -244,19 +244,27 @@ impl Emitter {
             let u = sq[0] + xa * (sq[1] - sq[0]);
             for (xb, wb) in X.iter().zip(&W) {
                 let v = sq[2] + xb * (sq[3] - sq[2]);
-                let (q, j) = if tri { (add(o, add(scale(eu, u), scale(ev, u * v))), u) } else { (add(o, add(scale(eu, u), scale(ev, v))), 1.0) };
-                let d = sub(p, q);
-                let r2 = dot(d, d);
-                let r = r2.sqrt();
-                let cw = dot(d, z) / r;
-                let cs = -dot(d, n) / r;
-                if cw <= 0.0 || cs <= 0.0 {
-                    continue;
+                let (q, j) = piece_point(o, eu, ev, tri, u, v);
+                if let Some(t) = self.kernel(p, n, z, q, wa * wb * j) {
+                    sum += t;
                 }
-                sum += wa * wb * j * self.radiance(scale(d, 1.0 / r)) * cw * cs / r2;
             }
         }
         sum * area
+    }
+
+    /// `w` L cos θ_window cos θ_sensor / r² for the light from window point `q` (window
+    /// normal `z`) to the sensor at `p` facing `n`; None when either faces away.
+    fn kernel(&self, p: V3, n: V3, z: V3, q: V3, w: f64) -> Option<f64> {
+        let d = sub(p, q);
+        let r2 = dot(d, d);
+        let r = r2.sqrt();
+        let cw = dot(d, z) / r;
+        let cs = -dot(d, n) / r;
+        if cw <= 0.0 || cs <= 0.0 {
+            return None;
+        }
+        Some(w * self.radiance(scale(d, 1.0 / r)) * cw * cs / r2)
     }
 
     fn grid_integral(&self, p: V3, n: V3, k: usize) -> f64 {
@@ -271,16 +279,10 @@ impl Emitter {
                 let u = (a as f64 + 0.5) / nu as f64;
                 for b in 0..nv {
                     let v = (b as f64 + 0.5) / nv as f64;
-                    let (q, j) = if tri { (add(o, add(scale(eu, u), scale(ev, u * v))), jac * u) } else { (add(o, add(scale(eu, u), scale(ev, v))), jac) };
-                    let d = sub(p, q);
-                    let r2 = dot(d, d);
-                    let r = r2.sqrt();
-                    let cw = dot(d, z) / r;
-                    let cs = -dot(d, n) / r;
-                    if cw <= 0.0 || cs <= 0.0 {
-                        continue;
+                    let (q, ju) = piece_point(o, eu, ev, tri, u, v);
+                    if let Some(t) = self.kernel(p, n, z, q, 1.0) {
+                        sum += t * (jac * ju);
                     }
-                    sum += self.radiance(scale(d, 1.0 / r)) * cw * cs / r2 * j;
                 }
             }
         }
@@ -316,4 +318,10 @@ impl Emitter {
 /// Irradiance at `p` (normal `n`) from several emitters.
 pub fn irradiance(emitters: &[Emitter], p: V3, n: V3) -> f64 {
     emitters.iter().map(|e| e.irradiance(p, n)).sum()
+}
+
+/// The point at (u, v) of a window piece (origin `o`, edges `eu`, `ev`; a triangle's second
+/// coordinate runs along `u·ev`), and the Jacobian's factor from that (u for a triangle).
+fn piece_point(o: V3, eu: V3, ev: V3, tri: bool, u: f64, v: f64) -> (V3, f64) {
+    if tri { (add(o, add(scale(eu, u), scale(ev, u * v))), u) } else { (add(o, add(scale(eu, u), scale(ev, v))), 1.0) }
 }
