@@ -29,23 +29,11 @@ fn tiny_study_is_complete_and_auto_meets_its_target() {
     };
     let s = bench::run(&opts).unwrap_or_else(|e| panic!("bench failed: {e:#}"));
 
-    // results.json: one row per method and setting, every number finite
     let rows: Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
     let rows = rows.as_array().expect("an array");
+    rows_are_complete(rows);
     let office = &s.scenes[0];
     let cfg = Config::tiny();
-    let expected = cfg.bsdf_ads.len() + (cfg.mk_methods.len() + cfg.mk_rc.len()) * cfg.mk_ladder.len() + cfg.workaround_ladder.len() + cfg.targets.len();
-    assert_eq!(rows.len(), expected, "{rows:?}");
-    for r in rows {
-        for k in ["wall_s", "cpu_s", "rmse_rel", "mean_rel_err", "mean_lux"] {
-            let v = r[k].as_f64().unwrap_or_else(|| panic!("{k} not a number in {r}"));
-            assert!(v.is_finite(), "{k} = {v} in {r}");
-        }
-        assert!(r["wall_s"].as_f64().unwrap() > 0.0 && r["cpu_s"].as_f64().unwrap() > 0.0, "{r}");
-        assert!(r["method"].is_string() && r["setting"].is_string());
-    }
-    assert!(rows.iter().any(|r| r["pareto"] == Value::Bool(true)));
-
     // Every asserted figure, for the reproducibility loop (the same numbers every run: -u-).
     eprintln!("figure reference.noise_of_mean {}", office.reference.noise_of_mean);
     for r in rows {
@@ -68,15 +56,12 @@ fn tiny_study_is_complete_and_auto_meets_its_target() {
     let b: Vec<f64> = office.rows.iter().filter(|r| r.method == "bsdf-material").map(|r| r.rmse_rel).collect();
     assert!(b[b.len() - 1] < b[0], "{b:?}");
 
-    for f in ["pareto.svg", "pareto.png", "report.html", "study.json", "sweep.png"] {
-        assert!(out.join(f).is_file(), "{f} missing");
-    }
-    not_blank(&out.join("pareto.png"));
-    let svg = std::fs::read_to_string(out.join("pareto.svg")).unwrap();
-    assert!(svg.contains("<svg") && svg.matches("<circle").count() >= rows.len(), "svg without points");
-    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert!(html.contains("ratio against the BSDF material") && html.contains("cfsrad bench --quick --only sweep"));
+    charts_and_report_exist(&out, rows.len());
+    stability_finds_the_physics(&s);
+}
 
+/// Stability studies.
+fn stability_finds_the_physics(s: &bench::Study) {
     // Stability: crossing a Klems patch boundary makes the ceiling light jump (the whole
     // redirected lobe changes column); x=i makes it move smoothly.
     let pc = s.sweep.iter().find(|w| w.method == "mkillum-klems").unwrap();
@@ -100,6 +85,33 @@ fn tiny_study_is_complete_and_auto_meets_its_target() {
     // Smear: a 0.5° clear pane keeps under half its flux within 5° of where it belongs in
     // every basis (the 145 incidences are 10°–12° apart).
     assert!(s.smear.iter().filter(|r| r.sigma_deg == 0.5).all(|r| r.within_5deg < 0.6 && r.analytic_within_5deg > 0.99));
+}
+
+/// results.json: one row per method and setting of the tiny config, every number finite.
+fn rows_are_complete(rows: &[Value]) {
+    let cfg = Config::tiny();
+    let expected = cfg.bsdf_ads.len() + (cfg.mk_methods.len() + cfg.mk_rc.len()) * cfg.mk_ladder.len() + cfg.workaround_ladder.len() + cfg.targets.len();
+    assert_eq!(rows.len(), expected, "{rows:?}");
+    for r in rows {
+        for k in ["wall_s", "cpu_s", "rmse_rel", "mean_rel_err", "mean_lux"] {
+            let v = r[k].as_f64().unwrap_or_else(|| panic!("{k} not a number in {r}"));
+            assert!(v.is_finite(), "{k} = {v} in {r}");
+        }
+        assert!(r["wall_s"].as_f64().unwrap() > 0.0 && r["cpu_s"].as_f64().unwrap() > 0.0, "{r}");
+        assert!(r["method"].is_string() && r["setting"].is_string());
+    }
+    assert!(rows.iter().any(|r| r["pareto"] == Value::Bool(true)));
+}
+
+fn charts_and_report_exist(out: &std::path::Path, nrows: usize) {
+    for f in ["pareto.svg", "pareto.png", "report.html", "study.json", "sweep.png"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    not_blank(&out.join("pareto.png"));
+    let svg = std::fs::read_to_string(out.join("pareto.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.matches("<circle").count() >= nrows, "svg without points");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("ratio against the BSDF material") && html.contains("cfsrad bench --quick --only sweep"));
 }
 
 #[test]
