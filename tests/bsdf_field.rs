@@ -396,14 +396,7 @@ fn wrap_spectral(dir: &Path, name: &str, parts: &[(&str, &str, &Matrix)]) -> std
     cmd.args(["-a", "kf"]);
     for (k, (spec, flag, m)) in parts.iter().enumerate() {
         let p = dir.join(format!("{name}{k}.dat"));
-        let mut s = String::new();
-        for o in 0..m.nout() {
-            for i in 0..m.ninc() {
-                s.push_str(&format!("{:.9e} ", m.get(o, i)));
-            }
-            s.push('\n');
-        }
-        std::fs::write(&p, s).unwrap();
+        cb::write_dat(&p, m);
         cmd.args(["-s", spec, flag]).arg(&p);
     }
     cmd.arg("-U");

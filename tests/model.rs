@@ -2,6 +2,9 @@
 
 use std::path::Path;
 
+#[path = "common/bsdf.rs"]
+mod cb;
+
 use cfsrad::engine::Engine;
 use cfsrad::model::{self, Model};
 
@@ -9,17 +12,10 @@ fn write(dir: &Path, name: &str, text: &str) {
     std::fs::write(dir.join(name), text).unwrap();
 }
 
-/// A clear pane in Klems Full (a diagonal matrix, conventions.md §4).
+/// A clear pane in Klems Full, `dir/clear.xml`.
 fn clear_xml(dir: &Path) -> std::path::PathBuf {
-    let k = cfsrad::basis::standard(cfsrad::basis::KLEMS_FULL);
-    let mut m = cfsrad::bsdf::Matrix::zeros(k.clone(), k.clone());
-    for i in 0..k.len() {
-        m.set(i, i, 0.8 / k.proj_solid_angle(i));
-    }
-    let c = cfsrad::bsdf::Component { direction: cfsrad::bsdf::Direction::TransmissionFront, wavelength: cfsrad::bsdf::Wavelength::Visible, matrix: m };
-    let file = cfsrad::bsdf::BsdfFile { components: vec![c], ..Default::default() };
     let p = dir.join("clear.xml");
-    cfsrad::bsdf::write_file(&p, &file, &Default::default()).unwrap();
+    cb::write_clear_klems(&p);
     p
 }
 

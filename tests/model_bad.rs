@@ -5,21 +5,13 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+#[path = "common/bsdf.rs"]
+mod cb;
+
 fn write(dir: &Path, name: &str, text: &str) {
     std::fs::write(dir.join(name), text).unwrap();
 }
 
-/// A clear pane in Klems Full: f(i, i) = 0.8 / Ω_proj(i), so τ(i) = 0.8 for every incidence.
-fn clear_xml(path: &Path) {
-    let k = cfsrad::basis::standard(cfsrad::basis::KLEMS_FULL);
-    let mut m = cfsrad::bsdf::Matrix::zeros(k.clone(), k.clone());
-    for i in 0..k.len() {
-        m.set(i, i, 0.8 / k.proj_solid_angle(i));
-    }
-    let c = cfsrad::bsdf::Component { direction: cfsrad::bsdf::Direction::TransmissionFront, wavelength: cfsrad::bsdf::Wavelength::Visible, matrix: m };
-    let file = cfsrad::bsdf::BsdfFile { components: vec![c], ..Default::default() };
-    cfsrad::bsdf::write_file(path, &file, &Default::default()).unwrap();
-}
 
 /// A polygon's text from vertices scaled by `s` and moved by `t`.
 fn poly(modifier: &str, name: &str, v: &[[f64; 3]], s: f64, t: [f64; 3]) -> String {
@@ -65,7 +57,7 @@ fn good_at(dir: &Path, s: f64, t: [f64; 3], units: &str) -> String {
     write(dir, "win.rad", &poly("void", "win", &[[1., 0., 1.], [3., 0., 1.], [3., 0., 2.], [1., 0., 2.]], s, t));
     write(dir, "east.rad", &poly("pane", "east", &[[4., 1., 1.], [4., 1., 2.], [4., 3., 2.], [4., 3., 1.]], s, t));
     write(dir, "floor.rad", &poly("void", "f", &[[0., 0., 0.], [4., 0., 0.], [4., 5., 0.], [0., 5., 0.]], s, t));
-    clear_xml(&dir.join("clear.xml"));
+    cb::write_clear_klems(&dir.join("clear.xml"));
     let toml = format!("[model]\nunits = \"{units}\"\nmaterials = [\"materials.rad\"]\nscene = [\"room.rad\"]\n\n[[window]]\nname = \"south\"\nfile = \"win.rad\"\nbsdf = \"clear.xml\"\n\n[[window]]\nname = \"east\"\nfile = \"east.rad\"\n\n[[grid]]\nname = \"floor\"\nsurface = \"floor.rad\"\nheight = 0.8\nspacing = 1.0\n");
     write(dir, "cfsrad.toml", &toml);
     toml

@@ -113,14 +113,7 @@ pub fn wrap_bsdf(dir: &Path, name: &str, kind: &str, comps: &[(Direction, &Matri
             Direction::ReflectionBack => "-rb",
         };
         let p = dir.join(format!("{name}{flag}.dat"));
-        let mut s = String::new();
-        for o in 0..m.nout() {
-            for i in 0..m.ninc() {
-                s.push_str(&format!("{:.9e} ", m.get(o, i)));
-            }
-            s.push('\n');
-        }
-        std::fs::write(&p, s).unwrap();
+        write_dat(&p, m);
         cmd.arg(flag).arg(&p);
     }
     cmd.arg("-U");
@@ -145,4 +138,29 @@ pub fn check_bsdf_reciprocity(path: &Path) -> Vec<(String, [f64; 3])> {
             (f.len() == 4).then(|| (f[0].to_string(), [1, 2, 3].map(|k| f[k].parse().unwrap())))
         })
         .collect()
+}
+
+/// A clear pane in Klems Full: f(i, i) = 0.8 / Ω_proj(i), so τ(i) = 0.8 for every incidence
+/// (a diagonal matrix, conventions.md §4).
+pub fn write_clear_klems(path: &Path) {
+    let k = cfsrad::basis::standard(cfsrad::basis::KLEMS_FULL);
+    let mut m = Matrix::zeros(k.clone(), k.clone());
+    for i in 0..k.len() {
+        m.set(i, i, 0.8 / k.proj_solid_angle(i));
+    }
+    let c = Component { direction: Direction::TransmissionFront, wavelength: Wavelength::Visible, matrix: m };
+    let file = BsdfFile { components: vec![c], ..Default::default() };
+    cfsrad::bsdf::write_file(path, &file, &Default::default()).unwrap();
+}
+
+/// A matrix as wrapBSDF reads it: a row per outgoing patch, `{:.9e}` values.
+pub fn write_dat(p: &Path, m: &Matrix) {
+    let mut s = String::new();
+    for o in 0..m.nout() {
+        for i in 0..m.ninc() {
+            s.push_str(&format!("{:.9e} ", m.get(o, i)));
+        }
+        s.push('\n');
+    }
+    std::fs::write(p, s).unwrap();
 }
