@@ -266,7 +266,7 @@ impl Model {
     }
 
     /// Every sensor of every grid, in grid order (`ranges` tells which are whose).
-    pub fn all_sensors(&self) -> (Vec<[f64; 6]>, Vec<(String, std::ops::Range<usize>)>) {
+    pub fn all_sensors(&self) -> (Vec<[f64; 6]>, GridRanges) {
         let mut all = Vec::new();
         let mut ranges = Vec::new();
         for g in &self.grids {
@@ -277,6 +277,9 @@ impl Model {
         (all, ranges)
     }
 }
+
+/// Each grid's name and its sensors' range in [`Model::all_sensors`].
+pub type GridRanges = Vec<(String, std::ops::Range<usize>)>;
 
 /// A name cfsrad can use in file names and Radiance identifiers.
 pub fn check_name(name: &str, origin: &Origin, what: &str) -> Result<(), Error> {
