@@ -150,11 +150,73 @@ fn office(args: &[String]) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Panes of one façade window (x 0–2 m, z 1–2 m): `row` four side by side, `grid` 2 × 2,
+/// both with 6 cm mullions; `touch` 2 × 2 without mullions.
+fn panes(layout: &str) -> Vec<[[f64; 3]; 4]> {
+    let rect = |x0: f64, x1: f64, z0: f64, z1: f64| [[x0, 0.0, z1], [x1, 0.0, z1], [x1, 0.0, z0], [x0, 0.0, z0]];
+    match layout {
+        "row" => (0..4).map(|k| rect(0.5 * k as f64 + 0.03, 0.5 * (k + 1) as f64 - 0.03, 1.0, 2.0)).collect(),
+        "touch" => vec![rect(0.0, 1.0, 1.0, 1.5), rect(1.0, 2.0, 1.0, 1.5), rect(0.0, 1.0, 1.5, 2.0), rect(1.0, 2.0, 1.5, 2.0)],
+        _ => vec![rect(0.0, 0.97, 1.0, 1.47), rect(1.03, 2.0, 1.0, 1.47), rect(0.0, 0.97, 1.53, 2.0), rect(1.03, 2.0, 1.53, 2.0)],
+    }
+}
+
+/// Sensors close under the panes (0.39 m in, 0.23 m below the sill, facing up), further in,
+/// and facing the window.
+fn pane_sensors() -> Vec<br::Sensor> {
+    let mut s = Vec::new();
+    for x in [0.25, 0.75, 1.0, 1.25, 1.75] {
+        s.push(br::Sensor { group: "near", p: [x, 0.39, 0.77], n: [0.0, 0.0, 1.0] });
+    }
+    for y in [1.0, 2.0] {
+        s.push(br::Sensor { group: "workplane", p: [0.9, y, 0.77], n: [0.0, 0.0, 1.0] });
+    }
+    s.push(br::Sensor { group: "facing", p: [0.6, 1.0, 1.5], n: [0.0, -1.0, 0.0] });
+    s
+}
+
+/// `panes [row|grid|touch] [rtrace options]`: the panes, each its own source, r=p and r=c
+/// against the exact answer (sum over the panes), per basis, uniform sky and sun.
+fn panes_study(args: &[String]) -> anyhow::Result<()> {
+    use cfsrad::mkillum::options::Colour;
+    let engine = Engine::ensure()?;
+    let layout = args.first().map(String::as_str).unwrap_or("grid");
+    let extra: Vec<&str> = args.iter().skip(1).map(String::as_str).collect();
+    let ps = panes(layout);
+    let sensors = pane_sensors();
+    let (alt, az) = (25f64.to_radians(), 20f64.to_radians());
+    let sun = [-az.sin() * alt.cos(), -az.cos() * alt.cos(), alt.sin()];
+    for basis in [OutputBasis::KlemsFull, OutputBasis::Epfl] {
+        let m = synth_matrix(Kind::Lumitop, basis)?;
+        for (iname, inc) in [("uniform", Incoming::UniformSky), ("sun", Incoming::Sun { toward: sun })] {
+            let l = br::radiance(&m, inc);
+            let mut ems = Vec::new();
+            for p in &ps {
+                let win = cfsrad::reference::Window::new(p, [0.0, 0.0, 1.0])?;
+                ems.push(cfsrad::reference::Emitter::new(win, cfsrad::reference::Distribution::Patches { basis: m.rows.clone(), radiance: l.clone() }));
+            }
+            let ex: Vec<f64> = sensors.iter().map(|s| cfsrad::reference::direct::irradiance(&ems, s.p, s.n)).collect();
+            for (fname, form) in [("r=p", OutputForm::Plain), ("r=c", OutputForm::CellMean)] {
+                let d = tempfile::tempdir()?;
+                br::write_panes(d.path(), &m.rows, &l, form, &ps, Colour::None)?;
+                let got = br::render(engine, d.path(), &sensors, &extra)?;
+                let mut line = String::new();
+                for ((s, g), e) in sensors.iter().zip(&got).zip(&ex) {
+                    let _ = write!(line, " {}{:+.1}", &s.group[..1], 100.0 * (g / e - 1.0));
+                }
+                println!("{layout} {basis:?} {iname:8} {fname}:{line}");
+            }
+        }
+    }
+    Ok(())
+}
+
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("direct") => direct(&args[1..]),
         Some("office") => office(&args[1..]),
+        Some("panes") => panes_study(&args[1..]),
         _ => anyhow::bail!("usage: unbiased_study direct [lumitop|clear|lambert] [rtrace options] | office"),
     }
 }

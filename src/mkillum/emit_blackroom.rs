@@ -98,30 +98,39 @@ pub fn write_tiled(dir: &Path, rows: &Basis, l: &[f64], form: OutputForm, nu: us
 pub fn write_with(dir: &Path, rows: &Basis, l: &[f64], form: OutputForm, nu: usize, nv: usize, colour: Colour) -> std::io::Result<()> {
     let v = window_vertices();
     let (u, w) = (sub(v[1], v[0]), sub(v[3], v[0]));
+    let mut panes = Vec::new();
+    for a in 0..nu {
+        for b in 0..nv {
+            let p = |da: f64, db: f64| add(v[0], add(scale(u, (a as f64 + da) / nu as f64), scale(w, (b as f64 + db) / nv as f64)));
+            panes.push([p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)]);
+        }
+    }
+    write_panes(dir, rows, l, form, &panes, colour)
+}
+
+/// The output of several polygons (vertices in order, normal into the room: +y), each its
+/// own source emitting the same L(o) in the window's frame, into `dir/win.rad`.
+pub fn write_panes(dir: &Path, rows: &Basis, l: &[f64], form: OutputForm, panes: &[[V3; 4]], colour: Colour) -> std::io::Result<()> {
     let st = Settings { light: true, colour, output_form: form, ..Settings::default() };
     let rad: Vec<[f64; 3]> = l.iter().map(|x| [*x; 3]).collect();
     let mut namer = Namer::default();
     let mut text = String::new();
-    for a in 0..nu {
-        for b in 0..nv {
-            let p = |da: f64, db: f64| add(v[0], add(scale(u, (a as f64 + da) / nu as f64), scale(w, (b as f64 + db) / nv as f64)));
-            let corners = [p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)];
-            let prim = Prim {
-                modifier: "void".into(),
-                ptype: "polygon".into(),
-                name: format!("win.{a}.{b}"),
-                sargs: vec![],
-                iargs: vec![],
-                rargs: corners.iter().flatten().copied().collect(),
-                origin: "black room".into(),
-            };
-            let st = Settings { material: format!("win_mat{a}_{b}"), ..st.clone() };
-            let em = Emitter { prim: &prim, frame: frame(), settings: &st, radiance: &rad, rows };
-            let out = emit(&em, &mut namer, dir).ok_or_else(|| std::io::Error::other("no light leaves the window"))?;
-            text.push_str(&out.text);
-            for (name, t) in out.files {
-                std::fs::write(dir.join(name), t)?;
-            }
+    for (k, corners) in panes.iter().enumerate() {
+        let prim = Prim {
+            modifier: "void".into(),
+            ptype: "polygon".into(),
+            name: format!("win.{k}"),
+            sargs: vec![],
+            iargs: vec![],
+            rargs: corners.iter().flatten().copied().collect(),
+            origin: "black room".into(),
+        };
+        let st = Settings { material: format!("win_mat{k}"), ..st.clone() };
+        let em = Emitter { prim: &prim, frame: frame(), settings: &st, radiance: &rad, rows };
+        let out = emit(&em, &mut namer, dir).ok_or_else(|| std::io::Error::other("no light leaves the window"))?;
+        text.push_str(&out.text);
+        for (name, t) in out.files {
+            std::fs::write(dir.join(name), t)?;
         }
     }
     std::fs::write(dir.join("win.rad"), text)

@@ -97,9 +97,10 @@ impl Scene {
             window: cfs[0].0.clone(),
             what: "cannot find cfsrad's mkillum program (set CFSRAD_MKILLUM)".into(),
         })?;
-        for (name, text) in &cfs {
+        let bases = data_bases(&cfs);
+        for ((name, text), data_base) in cfs.iter().zip(&bases) {
             let t = Instant::now();
-            let input = write(&format!("{name}_cfs.rad"), text)?;
+            let input = write(&format!("{name}_cfs.rad"), &format!("#@mkillum f={data_base}\n{text}"))?;
             // A fresh directory per window: mkillum never overwrites its data files.
             let wdir = dir.join(format!("mkillum_{name}"));
             if wdir.exists() {
@@ -108,6 +109,7 @@ impl Scene {
             std::fs::create_dir_all(&wdir).map_err(io_err(&wdir))?;
             let (out, log) = run_mkillum(engine, &prog, &opts.mkillum_options, &base, &input, &wdir, &search)
                 .map_err(|what| Error::Mkillum { window: name.clone(), what })?;
+            check_names(&wdir, &search).map_err(|what| Error::Mkillum { window: name.clone(), what })?;
             let illum = write(&format!("{name}_illum.rad"), &out)?;
             // oconv warns about a file with no objects, which the scene treats as an error.
             if !out.starts_with(NO_LIGHT) {
@@ -145,6 +147,47 @@ impl Scene {
         v.extend(self.cfs_inputs.iter().cloned());
         Ok(v)
     }
+}
+
+/// The data-file base (`f=`) of each window's mkillum: its name (letters, digits, `_`) plus
+/// `_illum`, numbered if two names look alike. Every window's mkillum directory is on
+/// RAYPATH, and Radiance takes the first file of a name that it finds there (and loads a
+/// function file once per name): windows that all wrote `illum.cal`, `illum1.dat` ... were
+/// rendered with the first window's files (its distributions, and its polygons' corners in
+/// the `r=c` function files).
+fn data_bases(cfs: &[(String, String)]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for (k, (name, _)) in cfs.iter().enumerate() {
+        let slug: String = name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+        let mut base = format!("{slug}_illum");
+        if out.contains(&base) {
+            base = format!("{slug}{k}_illum");
+        }
+        out.push(base);
+    }
+    out
+}
+
+/// A file mkillum wrote in `wdir` whose name is already in an earlier window's directory
+/// with other contents (an `f=`/`m=` of the user's that gives two windows the same names)
+/// would be shadowed. Equal files are fine (the basis's `.cal`, named by its hash).
+fn check_names(wdir: &Path, search: &[PathBuf]) -> Result<(), String> {
+    let entries = std::fs::read_dir(wdir).map_err(|e| format!("{}: {e}", wdir.display()))?;
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let differs = |d: &&PathBuf| {
+            let other = d.join(&name);
+            other.exists() && std::fs::read(&other).ok() != std::fs::read(e.path()).ok()
+        };
+        if let Some(d) = search.iter().find(differs) {
+            return Err(format!(
+                "it wrote {}, a name {} already has: Radiance would render this window with the other file; give the windows different m= or f=",
+                name.to_string_lossy(),
+                d.display()
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// What a window's illum file says when mkillum wrote nothing for it.
