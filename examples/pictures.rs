@@ -2,8 +2,21 @@
 //! BSDF material's and mkillum's rpict pictures at two settings a user would choose against it.
 //!
 //!     cargo run --release --example pictures -- OUT [office|simple] [x=256] [h=0.25]
+//!
+//! `costs OUT [office|simple] [x=128] [h=0.25]`: where a picture's time and error go
+//! (src/bench/picture_costs.rs, docs/pictures.md).
 fn main() -> anyhow::Result<()> {
     let a: Vec<String> = std::env::args().skip(1).collect();
+    if a.first().map(String::as_str) == Some("costs") {
+        let out = std::path::PathBuf::from(a.get(1).map_or("/tmp/cfsrad_picture_costs", |s| s.as_str()));
+        let scene = a.get(2).map_or("office", |s| s.as_str());
+        let x = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(128);
+        let h = a.get(4).and_then(|s| s.parse().ok()).unwrap_or(0.25);
+        for r in cfsrad::bench::picture_costs::run_costs(&out, scene, x, h)? {
+            println!("{}", cfsrad::bench::picture_costs::line(&r));
+        }
+        return Ok(());
+    }
     let out = std::path::PathBuf::from(a.first().map_or("/tmp/cfsrad_pictures", |s| s.as_str()));
     let scene = a.get(1).map_or("office", |s| s.as_str());
     let x = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(256);

@@ -350,9 +350,12 @@ fn cfs_windows_go_through_mkillum_and_report_its_failure() {
         "{err}"
     );
     let seen = std::fs::read_to_string(d.path().join("seen.rad")).unwrap();
-    let first = seen.lines().next().unwrap();
+    // The scene gives each window's data files its name first (f=: docs/mkillum-output.md,
+    // several windows), then the window's own line.
+    let mut lines = seen.lines();
+    assert_eq!(lines.next().unwrap(), "#@mkillum f=upper_illum");
     assert_eq!(
-        first,
+        lines.next().unwrap(),
         format!(
             "#@mkillum i=void c=d d={} s=40000 l+ u=+Z",
             xml.canonicalize().unwrap().display()

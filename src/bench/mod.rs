@@ -11,6 +11,7 @@ pub mod auto;
 pub mod direct;
 pub mod methods;
 pub mod metrics;
+pub mod picture_costs;
 pub mod pictures;
 pub mod report;
 pub mod stability;

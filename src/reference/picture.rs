@@ -113,6 +113,33 @@ impl Solution {
         Ok(out)
     }
 
+    /// What each pixel's centre ray meets first: the face (0 floor, 1 ceiling, 2 façade,
+    /// 3 back, 4 west (x = 0), 5 east) and the point; None through a window.
+    pub fn hit_faces(&self, view: &View, xres: usize, yres: usize) -> Result<Vec<Option<(usize, V3)>>, Error> {
+        let rays = Rays::new(view, xres, yres)?;
+        let size = self.room.size;
+        let mut out = Vec::with_capacity(xres * yres);
+        for j in 0..yres {
+            for i in 0..xres {
+                let d = rays.dir(i as f64 + 0.5, j as f64 + 0.5);
+                if self.trace_window(view.vp, d) {
+                    out.push(None);
+                    continue;
+                }
+                let (mut t, mut face) = (f64::INFINITY, 0);
+                for a in 0..3 {
+                    let (ta, side) = if d[a] > 0.0 { ((size[a] - view.vp[a]) / d[a], 1) } else if d[a] < 0.0 { (-view.vp[a] / d[a], 0) } else { continue };
+                    if ta < t {
+                        t = ta;
+                        face = face_index(a, side);
+                    }
+                }
+                out.push(t.is_finite().then(|| (face, add(view.vp, scale(d, t)))));
+            }
+        }
+        Ok(out)
+    }
+
     fn trace_window(&self, org: V3, d: V3) -> bool {
         self.emitters.iter().any(|em| em.window.hit(org, d).is_some())
     }
