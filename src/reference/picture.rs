@@ -282,6 +282,28 @@ mod tests {
     }
 
     #[test]
+    fn hit_faces_name_the_face_and_the_window_pixels() {
+        let sol = solve(&room(0.5), &[emitter()], 0.5, 1e-3).unwrap();
+        let v = view();
+        let (x, y) = (20, 17);
+        let hits = sol.hit_faces(&v, x, y).unwrap();
+        let mask = sol.window_mask(&v, x, y).unwrap();
+        for (h, m) in hits.iter().zip(&mask) {
+            assert_eq!(h.is_none(), *m, "window pixels and hit_faces agree");
+        }
+        // Every point lies on its face's plane; the façade and both side walls are seen.
+        let size = sol.room.size;
+        for (face, p) in hits.iter().flatten() {
+            let (axis, side) = FACE_AXES[*face];
+            let plane = if side == 0 { 0.0 } else { size[axis] };
+            assert!((p[axis] - plane).abs() < 1e-9, "face {face} at {p:?}");
+        }
+        for f in [2, 4, 5] {
+            assert!(hits.iter().flatten().any(|h| h.0 == f), "face {f} in view");
+        }
+    }
+
+    #[test]
     fn a_point_on_a_face_does_not_see_that_face() {
         let sol = solve(&room(0.5), &[emitter()], 0.5, 1e-3).unwrap();
         // On the floor, the east wall, the ceiling: the same as just off the face (the light
