@@ -2,7 +2,9 @@
 //! rpict's CPU time and ray count, the same with the CFS left out, and the per-pixel error
 //! against the exact picture split by what the pixel sees.
 //!
-//!     cargo run --release --example pictures -- costs OUT [office|simple] [x=128] [h=0.25]
+//! ```sh
+//! cargo run --release --example pictures -- costs OUT [office|simple] [x=128] [h=0.25]
+//! ```
 
 use super::pictures::{emitters, reference_picture, solve_room, user_settings};
 use super::*;
