@@ -9,6 +9,7 @@ pub mod bench;
 pub mod bsdf;
 pub mod cli;
 pub mod cluster;
+pub mod cputime;
 pub mod engine;
 pub mod demo;
 pub mod fsutil;

@@ -104,18 +104,7 @@ pub const METHODS: [&str; 3] = ["cfsrad", "three-phase", "five-phase"];
 /// Lux from Radiance's visible units.
 pub const EFFICACY: f32 = 179.0;
 
-pub(crate) fn cpu_seconds() -> f64 {
-    // Ours and our finished children's (the upstream programs).
-    let mut total = 0.0;
-    for who in [libc::RUSAGE_SELF, libc::RUSAGE_CHILDREN] {
-        let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-        // SAFETY: getrusage fills the struct it is given.
-        if unsafe { libc::getrusage(who, &mut u) } == 0 {
-            total += u.ru_utime.tv_sec as f64 + u.ru_utime.tv_usec as f64 * 1e-6 + u.ru_stime.tv_sec as f64 + u.ru_stime.tv_usec as f64 * 1e-6;
-        }
-    }
-    total
-}
+pub(crate) use crate::cputime::cpu_seconds;
 
 pub(crate) struct Clock {
     wall: Instant,

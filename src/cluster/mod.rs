@@ -14,6 +14,7 @@ use std::time::Instant;
 use anyhow::Context;
 use serde::Serialize;
 
+use crate::cputime::cpu_seconds;
 use plan::{Plan, Task, Work};
 
 /// How a plan is run.
@@ -139,17 +140,4 @@ fn run_command(plan: &Plan, program: &[String], chunk: u32) -> anyhow::Result<()
         anyhow::bail!("{p} failed ({st})");
     }
     Ok(())
-}
-
-/// Ours and our finished children's CPU time (upstream programs).
-fn cpu_seconds() -> f64 {
-    let mut total = 0.0;
-    for who in [libc::RUSAGE_SELF, libc::RUSAGE_CHILDREN] {
-        let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-        // SAFETY: getrusage fills the struct it is given.
-        if unsafe { libc::getrusage(who, &mut u) } == 0 {
-            total += u.ru_utime.tv_sec as f64 + u.ru_utime.tv_usec as f64 * 1e-6 + u.ru_stime.tv_sec as f64 + u.ru_stime.tv_usec as f64 * 1e-6;
-        }
-    }
-    total
 }
