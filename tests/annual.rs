@@ -90,6 +90,7 @@ fn few_days_contract_and_physics() {
         truth_samples: 400,
         truth_ab: 3,
         truth_ad: 512,
+        sensor_block: cfsrad::annual::SENSOR_BLOCK,
     };
     let v = cfsrad::annual::run(&Options { weather: epw, model: None, xml: None, variants: vec![], quick: true, out: out.clone(), bench: false, settings: Some(st) }).unwrap();
     let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("annual.json")).unwrap()).unwrap();

@@ -96,7 +96,7 @@ fn two_cfs_windows_and_a_plain_one_through_a_clear_and_an_overcast_day() {
     let site = Site { name: "Lausanne".into(), latitude: 46.52, longitude_east: 6.57, timezone_hours: 1.0, elevation_m: 400.0 };
     let epw = write(d.path(), "two.epw", &weather::synthetic_epw(&site, &[(3, 21), (3, 22)]));
     let out = d.path().join("out");
-    let st = Settings { mf: 1, ab: 5, v_ab: 6, ad: 8192, d_rays: 200, sunny_checks: 1, overcast_checks: 1, truth_samples: 1000, truth_ab: 5, truth_ad: 2048 };
+    let st = Settings { mf: 1, ab: 5, v_ab: 6, ad: 8192, d_rays: 200, sunny_checks: 1, overcast_checks: 1, truth_samples: 1000, truth_ab: 5, truth_ad: 2048, sensor_block: cfsrad::annual::SENSOR_BLOCK };
     let variants = vec![("roof".to_string(), vec![mdir.join("cfs.xml"), half_xml])];
     let opts = Options { weather: epw, model: Some(toml), xml: None, variants, quick: true, out: out.clone(), bench: false, settings: Some(st) };
     let j = cfsrad::annual::run(&opts).unwrap();

@@ -65,8 +65,9 @@ fn one_day(dir: &Path, name: &str, day: (u32, u32)) -> PathBuf {
     p
 }
 
-/// The small units' settings: a day of weather, no check hours.
-const SMALL: [&str; 11] = ["--quick", "--ab", "3", "--v-ab", "4", "--ad", "1024", "--sunny-checks", "0", "--overcast-checks", "0"];
+/// The small units' settings: a day of weather, no check hours; the LESO office's 55
+/// sensors in blocks of 20 (the sensor stage is a job array of 3 chunks).
+const SMALL: [&str; 13] = ["--quick", "--ab", "3", "--v-ab", "4", "--ad", "1024", "--sunny-checks", "0", "--overcast-checks", "0", "--sensor-block", "20"];
 
 fn study(plan: &Path, weathers: &[&Path], variants: &[&Path]) -> Vec<String> {
     let mut a: Vec<String> = vec!["annual".into()];
@@ -81,31 +82,53 @@ fn study(plan: &Path, weathers: &[&Path], variants: &[&Path]) -> Vec<String> {
     a
 }
 
+/// `cfsrad annual` in one process into `out`, `extra` its other options.
+fn one_process(weather: &Path, out: &Path, extra: &[&str]) {
+    let w = weather.display().to_string();
+    let o = out.display().to_string();
+    ok(cfsrad(&[&["annual", "--weather", &w, "--out", &o][..], &SMALL, extra].concat(), None));
+}
+
 fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
 
-/// Every unit's workplane.csv (the LESO office's grid), byte for byte, and the study's table.
+/// Every method's workplane.csv (the LESO office's grid) of `a` and `b`, byte for byte.
+fn same_csv(a: &Path, b: &Path) {
+    for m in cfsrad::annual::METHODS {
+        let f = Path::new(m).join("workplane.csv");
+        let (x, y) = (std::fs::read(a.join(&f)), std::fs::read(b.join(&f)));
+        assert!(x.is_ok() && x.as_ref().ok() == y.as_ref().ok(), "{} differs between {} and {}", f.display(), a.display(), b.display());
+    }
+}
+
+/// Every unit's workplane.csv, byte for byte, and the study's table.
 fn same_results(a: &Path, b: &Path) {
     let mut n = 0;
     for u in std::fs::read_dir(a.join("units")).unwrap() {
-        let u = u.unwrap().file_name();
-        for m in cfsrad::annual::METHODS {
-            let f = Path::new("units").join(&u).join(m).join("workplane.csv");
-            let (x, y) = (std::fs::read(a.join(&f)).unwrap(), std::fs::read(b.join(&f)).unwrap());
-            assert!(x == y, "{} differs between {} and {}", f.display(), a.display(), b.display());
-            n += 1;
-        }
+        let u = Path::new("units").join(u.unwrap().file_name());
+        same_csv(&a.join(&u), &b.join(&u));
+        n += 1;
     }
-    assert_eq!(n, 6, "two units of three methods");
+    assert_eq!(n, 2, "two units");
     assert_eq!(std::fs::read(a.join("study.csv")).unwrap(), std::fs::read(b.join("study.csv")).unwrap());
+}
+
+fn plan_json(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap()
+}
+
+/// The plan's stages whose names start with `prefix`, with their chunks.
+fn stages_named(dir: &Path, prefix: &str) -> Vec<(String, u64)> {
+    let p = plan_json(dir);
+    p["stages"].as_array().unwrap().iter().filter(|s| s["name"].as_str().unwrap().starts_with(prefix)).map(|s| (s["name"].as_str().unwrap().to_string(), s["chunks"].as_u64().unwrap())).collect()
 }
 
 fn wait_running(conf: &Path, id: &str) {
     let t0 = Instant::now();
     loop {
         let o = Command::new("squeue").args(["-h", "-j", id, "-o", "%T"]).env("SLURM_CONF", conf).output().unwrap();
-        if String::from_utf8_lossy(&o.stdout).trim() == "RUNNING" {
+        if String::from_utf8_lossy(&o.stdout).lines().any(|l| l.trim() == "RUNNING") {
             return;
         }
         assert!(t0.elapsed() < Duration::from_secs(300), "job {id} never ran");
@@ -113,7 +136,71 @@ fn wait_running(conf: &Path, id: &str) {
     }
 }
 
-/// Slurm against local, a job cancelled and resumed, a bad CFS variant: one cluster for all.
+/// The staged plan, run here, against the one-process `cfsrad annual`: the same bytes, for
+/// the first CFS and for a variant sharing its group's stages; those ran once.
+#[test]
+fn a_staged_unit_gives_the_one_process_bytes() {
+    let d = tempfile::tempdir().unwrap();
+    let w1 = one_day(d.path(), "spring.epw", (3, 21));
+    let one = d.path().join("one");
+    one_process(&w1, &one, &[]);
+    let (good, good2) = (d.path().join("good.xml"), d.path().join("good2.xml"));
+    std::fs::copy(one.join("scene/upper.xml"), &good).unwrap();
+    std::fs::copy(&good, &good2).unwrap();
+    // One process, good2 as a variant of good (it shares D, V, the suns).
+    let onev = d.path().join("onev");
+    one_process(&w1, &onev, &["--variant", &format!("upper={},{}", good.display(), good2.display())]);
+    let p = d.path().join("plan");
+    ok(cfsrad(&[strs(&study(&p, &[&w1], &[&good, &good2])), vec!["--executor", "local"]].concat(), None));
+    same_csv(&onev, &p.join("units/leso-spring-good"));
+    same_csv(&onev.join("variants/upper-good2"), &p.join("units/leso-spring-good2"));
+    // The two variants share one group: its stages are in the plan once, ran once.
+    assert_eq!(stages_named(&p, "skies-"), vec![("skies-leso-spring".to_string(), 1)]);
+    assert_eq!(stages_named(&p, "sensors-"), vec![("sensors-leso-spring".to_string(), 3)]);
+    assert_eq!(stages_named(&p, "window-"), vec![("window-leso-spring-upper".to_string(), 1)]);
+    assert_eq!(stages_named(&p, "unit-").len(), 2);
+    let stamps: Vec<String> = std::fs::read_dir(p.join("stamps")).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(stamps.len(), 8, "skies, 3 sensor chunks, window, 2 units, summary: {stamps:?}");
+    assert_eq!(run_json(&p)["ran"], 8);
+    // The matrices between the stages are Radiance binary matrices.
+    let v = std::fs::read(p.join("groups/leso-spring/sensors/1/v0.mtx")).unwrap();
+    assert!(v.starts_with(b"#?RADIANCE\nNROWS=20\nNCOLS=") && v.windows(13).any(|w| w == b"FORMAT=float\n"));
+}
+
+/// The check hours' truth as a stage of its own (a job array, one chunk per hour asked)
+/// gives the one-process run's check hours exactly; a chunk the weather has no hour for
+/// writes an empty matrix.
+#[test]
+fn check_hours_run_as_their_own_stages() {
+    let d = tempfile::tempdir().unwrap();
+    let w = one_day(d.path(), "spring.epw", (3, 21)).display().to_string();
+    let set = ["--quick", "--ab", "3", "--v-ab", "4", "--ad", "1024", "--sunny-checks", "2", "--overcast-checks", "1", "--truth-ab", "1", "--sensor-block", "20"];
+    let one = d.path().join("one");
+    ok(cfsrad(&[&["annual", "--weather", &w, "--out", &one.display().to_string()][..], &set].concat(), None));
+    let p = d.path().join("plan");
+    ok(cfsrad(&[&["annual", "--weather", &w, "--plan", &p.display().to_string(), "--executor", "local"][..], &set].concat(), None));
+    let truth = stages_named(&p, "truth-");
+    assert_eq!(truth.len(), 1, "one truth stage: {truth:?}");
+    assert_eq!(truth[0].1, 3, "one chunk per check hour asked");
+    let unit = std::fs::read_dir(p.join("units")).unwrap().next().unwrap().unwrap().path();
+    let checks = |dir: &Path| -> serde_json::Value {
+        let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("annual.json")).unwrap()).unwrap();
+        j["check_hours"].clone()
+    };
+    let (a, b) = (checks(&one), checks(&unit));
+    let n = a.as_array().map_or(0, |v| v.len());
+    assert!((1..3).contains(&n), "the day gives fewer check hours than asked (1 or 2): {n}");
+    assert_eq!(a, b, "the staged check hours differ from the one-process run's");
+    // The unit read its truth stage's files; it traced nothing itself.
+    assert!(one.join("work/truth").is_dir() && !unit.join("work/truth").exists(), "the unit stage traced the check hours again");
+    let group = std::fs::read_dir(p.join("groups")).unwrap().next().unwrap().unwrap().path();
+    let empty = std::fs::read(group.join("truth").join(unit.file_name().unwrap()).join("2.mtx"));
+    assert!(empty.is_ok_and(|e| e.starts_with(b"#?RADIANCE\nNROWS=0\n")), "chunk 2 has no hour: an empty matrix");
+    same_csv(&one, &unit);
+}
+
+/// Slurm against local and the one-process run, a stage cancelled and resumed, a bad CFS
+/// variant: one cluster for all.
 #[test]
 fn study_on_a_one_node_slurm_cluster() {
     let Some(cl) = cluster() else { return };
@@ -121,17 +208,23 @@ fn study_on_a_one_node_slurm_cluster() {
     let d = tempfile::tempdir().unwrap();
     let (w1, w2) = (one_day(d.path(), "spring.epw", (3, 21)), one_day(d.path(), "summer.epw", (6, 21)));
 
-    // Local and Slurm: the same files.
+    // Local and Slurm: the same files, and the one-process run's.
     let (local, slurm) = (d.path().join("local"), d.path().join("slurm"));
     ok(cfsrad(&[strs(&study(&local, &[&w1, &w2], &[])), vec!["--executor", "local"]].concat(), None));
     ok(cfsrad(&[strs(&study(&slurm, &[&w1, &w2], &[])), vec!["--executor", "slurm", "--poll", "0.5"]].concat(), conf));
     same_results(&local, &slurm);
+    let one = d.path().join("one");
+    one_process(&w1, &one, &[]);
+    same_csv(&one, &slurm.join("units/leso-spring-demo"));
     let stamp: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(slurm.join("stamps/unit-leso-spring-demo.json")).unwrap()).unwrap();
     assert!(stamp["job"].as_str().unwrap().parse::<u64>().is_ok(), "ran as a Slurm job: {stamp}");
+    let chunk: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(slurm.join("stamps/sensors-leso-spring.2.json")).unwrap()).unwrap();
+    assert!(chunk["job"].as_str().unwrap().ends_with("_2"), "sensor block 2 as array task 2: {chunk}");
     ok(cfsrad(&["plan", "run", slurm.to_str().unwrap(), "--executor", "slurm", "--resume"], conf));
-    assert_eq!((run_json(&slurm)["ran"].as_u64(), run_json(&slurm)["skipped"].as_u64()), (Some(0), Some(3)));
+    assert_eq!((run_json(&slurm)["ran"].as_u64(), run_json(&slurm)["skipped"].as_u64()), (Some(0), Some(13)));
 
-    // A job cancelled mid-run is reported; --resume redoes it and the summary only.
+    // A window stage cancelled mid-run is reported; --resume redoes it, the unit waiting for
+    // it and the summary only.
     let killed = d.path().join("killed");
     ok(cfsrad(&strs(&study(&killed, &[&w1, &w2], &[])), None));
     let child = Command::new(EXE).args(["plan", "run", killed.to_str().unwrap(), "--executor", "slurm", "--poll", "0.5"]).env("SLURM_CONF", &cl.conf).stderr(std::process::Stdio::piped()).spawn().unwrap();
@@ -142,24 +235,25 @@ fn study_on_a_one_node_slurm_cluster() {
         std::thread::sleep(Duration::from_millis(100));
     }
     let ids: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&jobs).unwrap()).unwrap();
-    let victim = ids["unit-leso-spring-demo"].as_str().unwrap().to_string();
+    let victim = ids["window-leso-spring-upper"].as_str().unwrap().to_string();
     wait_running(&cl.conf, &victim);
     assert!(Command::new("scancel").arg(&victim).env("SLURM_CONF", &cl.conf).status().unwrap().success());
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "a cancelled job must fail the run: {err}");
-    assert!(err.contains("unit-leso-spring-demo") && err.contains("CANCELLED"), "{err}");
+    assert!(err.contains("window-leso-spring-upper") && err.contains("CANCELLED"), "{err}");
     let r = run_json(&killed);
-    assert_eq!(r["failed"], serde_json::json!(["unit-leso-spring-demo"]), "{r}");
-    assert_eq!(r["blocked"], serde_json::json!(["summary"]), "{r}");
-    let summer_stamp = std::fs::read(killed.join("stamps/unit-leso-summer-demo.json")).unwrap();
+    assert_eq!(r["failed"], serde_json::json!(["window-leso-spring-upper"]), "{r}");
+    assert_eq!(r["blocked"], serde_json::json!(["unit-leso-spring-demo", "summary"]), "{r}");
+    let kept = ["unit-leso-summer-demo", "skies-leso-spring", "sensors-leso-spring.0"].map(|t| std::fs::read(killed.join(format!("stamps/{t}.json"))).unwrap());
     ok(cfsrad(&["plan", "run", killed.to_str().unwrap(), "--executor", "slurm", "--resume", "--poll", "0.5"], conf));
     let r = run_json(&killed);
-    assert_eq!((r["ran"].as_u64(), r["skipped"].as_u64()), (Some(2), Some(1)), "{r}");
-    assert_eq!(std::fs::read(killed.join("stamps/unit-leso-summer-demo.json")).unwrap(), summer_stamp, "the finished unit was redone");
+    assert_eq!((r["ran"].as_u64(), r["skipped"].as_u64()), (Some(3), Some(10)), "{r}");
+    let again = ["unit-leso-summer-demo", "skies-leso-spring", "sensors-leso-spring.0"].map(|t| std::fs::read(killed.join(format!("stamps/{t}.json"))).unwrap());
+    assert!(kept == again, "a finished stage was redone");
     same_results(&local, &killed);
 
-    // A bad CFS file in one variant fails the study with that stage's message; the other
+    // A bad CFS file in one variant fails that variant's unit with its message; the other
     // variant's outputs remain. The good variant is the demo's sample the first run wrote.
     let good = d.path().join("good.xml");
     std::fs::copy(local.join("units/leso-spring-demo/scene/upper.xml"), &good).unwrap();
@@ -170,14 +264,12 @@ fn study_on_a_one_node_slurm_cluster() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "{err}");
     assert!(err.contains("unit-leso-spring-broken") && err.contains("broken.xml"), "{err}");
-    for m in cfsrad::annual::METHODS {
-        assert!(failing.join("units/leso-spring-good").join(m).join("workplane.csv").is_file());
-    }
+    same_csv(&one, &failing.join("units/leso-spring-good"));
     assert!(failing.join("units/leso-spring-good/annual.json").is_file());
     assert!(!failing.join("units/leso-spring-broken/annual.json").exists());
     assert!(!failing.join("study.csv").exists(), "a summary of a failed study");
     let r = run_json(&failing);
-    assert_eq!((r["ran"].as_u64(), r["failed"].as_array().unwrap().len()), (Some(1), 1), "{r}");
+    assert_eq!((r["ran"].as_u64(), r["failed"].clone()), (Some(6), serde_json::json!(["unit-leso-spring-broken"])), "{r}");
 }
 
 /// A plan of command stages: an array of chunks and a stage that waits for all of them.
@@ -241,4 +333,45 @@ fn bad_plans_say_where_and_what() {
     assert!(format!("{e}").contains("depends on itself"), "{e}");
     let o = cfsrad(&["stage", "run", d.path().join("cycle").to_str().unwrap(), "nope"], None);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no stage named \"nope\""));
+}
+
+/// `--model` repeated: every model × weather × variant, a group of stages per (model,
+/// weather); a variant naming a window one model lacks is an error before anything runs.
+#[test]
+fn several_models_make_one_study() {
+    let d = tempfile::tempdir().unwrap();
+    let w1 = one_day(d.path(), "spring.epw", (3, 21));
+    let sample = cfsrad::annual::cfs::demo_sample(d.path()).unwrap();
+    let (good, good2) = (d.path().join("good.xml"), d.path().join("good2.xml"));
+    std::fs::copy(&sample.xml, &good).unwrap();
+    std::fs::copy(&good, &good2).unwrap();
+    let (a, b) = (d.path().join("office_a"), d.path().join("office_b"));
+    for m in [&a, &b] {
+        cfsrad::model::leso::write(m, &good).unwrap();
+    }
+    let p = d.path().join("plan");
+    let models = |b: &Path| vec!["--model".to_string(), a.display().to_string(), "--model".into(), b.display().to_string()];
+    let variant = format!("upper={},{}", good.display(), good2.display());
+    let mut args = study(&p, &[&w1], &[]);
+    args.extend(models(&b));
+    args.extend(["--variant".into(), variant.clone(), "--executor".into(), "local".into()]);
+    ok(cfsrad(&strs(&args), None));
+    for m in ["office_a", "office_b"] {
+        assert_eq!(stages_named(&p, &format!("skies-{m}-")).len(), 1, "one group per (model, weather)");
+        assert_eq!(stages_named(&p, &format!("unit-{m}-")).len(), 2, "two variants");
+    }
+    // The same room in two folders: the same bytes, for the first CFS and the variant.
+    for v in ["good", "good2"] {
+        same_csv(&p.join(format!("units/office_a-spring-{v}")), &p.join(format!("units/office_b-spring-{v}")));
+    }
+    // A model without the variant's window.
+    let toml = b.join("cfsrad.toml");
+    std::fs::write(&toml, std::fs::read_to_string(&toml).unwrap().replace("name = \"upper\"", "name = \"top\"")).unwrap();
+    let mut args = study(&d.path().join("bad"), &[&w1], &[]);
+    args.extend(models(&b));
+    args.extend(["--variant".into(), variant]);
+    let o = cfsrad(&strs(&args), None);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("office_b") && err.contains("no CFS window 'upper'"), "{err}");
+    assert!(!d.path().join("bad/plan.json").exists());
 }

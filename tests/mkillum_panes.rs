@@ -7,11 +7,14 @@
 //! with a sun. The sensors: a row 0.39 m from the glass and 0.23 m below the sill (facing
 //! up), the work plane further in, sensors facing the panes.
 
+#[path = "common/synth.rs"]
+mod synth;
+
 use cfsrad::basis::Basis;
 use cfsrad::bsdf::{self, BsdfFile, Component, Direction, Material, Matrix, Wavelength};
 use cfsrad::engine::Engine;
-use cfsrad::iea21::synth::{self, Kind, SynthParams};
-use cfsrad::iea21::{self, ConvertOptions, OutputBasis, ReadOptions};
+use cfsrad::iea21::OutputBasis;
+use cfsrad::iea21::synth::Kind;
 use cfsrad::mkillum::emit_blackroom::{self as br, Incoming, Sensor};
 use cfsrad::mkillum::options::{Colour, OutputForm};
 use cfsrad::radiance::RenderOptions;
@@ -21,27 +24,12 @@ use cfsrad::scene::{BuildOptions, Scene};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
+use synth::converted;
 
 type V3 = [f64; 3];
 
 fn engine() -> &'static Engine {
     Engine::ensure().expect("the pinned Radiance engine (set CFSRAD_HOME)")
-}
-
-/// A synthetic sample converted to `basis`.
-fn sample(kind: Kind, basis: OutputBasis) -> Matrix {
-    let params = SynthParams::default();
-    let mut files = Vec::new();
-    for inc in synth::incidences_for(0) {
-        let data = synth::samples(kind, &params, inc.theta1, inc.phi1).unwrap();
-        let mut t = format!("#theta_1: {}\n#phi_1: {}\n#Isym = 0\n", inc.theta1, inc.phi1);
-        for (p2, t2, v) in data {
-            let _ = writeln!(t, "{p2}\t{t2}\t{v:e}");
-        }
-        files.push(iea21::reader::parse(t.as_bytes(), "synthetic", &ReadOptions { clamp_negative: false }).unwrap());
-    }
-    let (f, _) = iea21::convert_measured(&files, &ConvertOptions { basis, ..Default::default() }).unwrap();
-    f.components[0].matrix.clone()
 }
 
 /// A façade rectangle (y = 0), vertices in the order that makes the normal +y (the room).
@@ -108,7 +96,7 @@ fn four_coplanar_panes_render_within_the_goal() {
     let panes = four_panes(0.0);
     let ss = sensors(0.0);
     for basis in [OutputBasis::KlemsFull, OutputBasis::Epfl] {
-        let m = sample(Kind::Lumitop, basis);
+        let m = converted(Kind::Lumitop, basis);
         for (name, inc, goal) in [("uniform sky", Incoming::UniformSky, 0.02), ("sun", sun(), 0.05)] {
             let l = br::radiance(&m, inc);
             let want: Vec<f64> = ss.iter().map(|s| exact(&m.rows, &l, &panes, s)).collect();
@@ -152,7 +140,7 @@ fn two_four_pane_windows_through_mkillum_give_the_exact_direct_light() {
         let mut scene = Scene::new().root(d.path()).add_text("sky", "void glow sky_glow\n0\n0\n4 1 1 1 0\n\nsky_glow source sky\n0\n0\n4 0 0 1 360\n");
         let mut windows = Vec::new();
         for (name, kind, dx) in kinds {
-            let m = sample(kind, OutputBasis::KlemsFull);
+            let m = converted(kind, OutputBasis::KlemsFull);
             let xml = d.path().join(format!("{name}.xml"));
             write_xml(&xml, m.clone());
             let panes = four_panes(dx);

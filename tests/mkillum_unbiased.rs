@@ -11,11 +11,14 @@
 //! correct): up to 2.0 / 1.9 / 2.7 % there at 1.5–2 m, 2.3 / 2.7 / 4.9 % at 3 m. Those far
 //! sensors are held to 5 % (with -ds 0.02 the same output is within 0.5 % there).
 
+#[path = "common/synth.rs"]
+mod synth;
+
 use cfsrad::basis::Basis;
 use cfsrad::bsdf::Matrix;
 use cfsrad::engine::Engine;
-use cfsrad::iea21::synth::{self, Kind, SynthParams};
-use cfsrad::iea21::{self, ConvertOptions, OutputBasis, ReadOptions};
+use cfsrad::iea21::OutputBasis;
+use cfsrad::iea21::synth::Kind;
 use cfsrad::mkillum::emit_blackroom::{self as br, Incoming, Sensor};
 use cfsrad::mkillum::options::OutputForm;
 use cfsrad::reference::{Distribution, Emitter, Window};
@@ -29,18 +32,7 @@ fn engine() -> &'static Engine {
 /// The Lumitop-like synthetic sample (diffuse part plus a 10° lobe redirected upward),
 /// converted to `basis`.
 fn lumitop(basis: OutputBasis) -> Matrix {
-    let params = SynthParams::default();
-    let mut files = Vec::new();
-    for inc in synth::incidences_for(0) {
-        let data = synth::samples(Kind::Lumitop, &params, inc.theta1, inc.phi1).unwrap();
-        let mut t = format!("#theta_1: {}\n#phi_1: {}\n#Isym = 0\n", inc.theta1, inc.phi1);
-        for (p2, t2, v) in data {
-            let _ = writeln!(t, "{p2}\t{t2}\t{v:e}");
-        }
-        files.push(iea21::reader::parse(t.as_bytes(), "synthetic", &ReadOptions { clamp_negative: false }).unwrap());
-    }
-    let (f, _) = iea21::convert_measured(&files, &ConvertOptions { basis, ..Default::default() }).unwrap();
-    f.components[0].matrix.clone()
+    synth::converted(Kind::Lumitop, basis)
 }
 
 fn exact(rows: &Arc<Basis>, l: &[f64], sensors: &[Sensor]) -> Vec<f64> {

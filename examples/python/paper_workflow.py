@@ -1,5 +1,5 @@
 """The paper's workflow from Python: measured BTDF files -> BSDF matrix -> check -> a room as a
-model -> one moment with a picture -> (a year, once Model.annual is there).
+model -> one moment with a picture -> a (short) year.
 
     pip install ./python matplotlib
     python examples/python/paper_workflow.py            # writes into ./cfsrad-python-example/
@@ -134,16 +134,37 @@ fig.tight_layout()
 fig.savefig(out / "moment.png", dpi=120)
 print("picture:", moment.hdr["inside"], moment.png["inside"])
 
-# 5. A year: the same model's year of daylight with the sun at its true position, and the
-# metrics (`cfsrad annual --model`, once the bindings have Model.annual).
-if hasattr(cfsrad.Model, "annual"):
-    year = model.annual("tmy3", quick=True)
-    print(year.metrics)
-    hourly = year.hourly("cfs", "workplane")  # (hours, sensors), lux
-    fig, ax = plt.subplots(figsize=(8, 3))
-    ax.imshow(hourly.mean(axis=1).reshape(365, 24).T, aspect="auto", origin="lower", cmap="magma")
-    ax.set(xlabel="day", ylabel="hour", title="mean work-plane illuminance over the year")
-    fig.savefig(out / "year.png", dpi=120)
-else:
-    print("this cfsrad has no Model.annual yet: the year is `cfsrad annual` for now")
+# 5. A year: the same model hour by hour from a weather file, by cfsrad's daylight
+# coefficients (the sun at its true position) against three-phase and five-phase, as
+# `cfsrad annual --model`. Here a short "year" so that the script stays quick: a week
+# around the equinox written as a WEA file (clear days and an overcast one, not a climate);
+# give a real year instead (an EPW file, or "tmy3" for NREL's TMY3, fetched once) and drop
+# quick=True for figures you publish.
+lines = ["place Lausanne", "latitude 46.52", "longitude -6.57", "time_zone -15", "site_elevation 400",
+         "weather_data_file_units 1"]
+for day in range(18, 25):
+    for h in range(24):
+        s = max(0.0, np.sin(np.pi * (h + 0.5 - 6) / 12))
+        dn, dh = (0, 230 * s) if day == 21 else (750 * s ** 0.5, 90 * s)
+        lines.append(f"3 {day} {h + 0.5} {dn:.0f} {dh:.0f}")
+(out / "week.wea").write_text("\n".join(lines) + "\n")
+# No check hours (the hours ray-traced as the truth, `cfsrad annual --sunny-checks`): they
+# are the slow part here (one sunny and one overcast hour were 185 of 311 s in one run);
+# give sunny_checks=3 (say) to see each method's error against the truth in the report.
+year = model.annual(out / "week.wea", quick=True, out=out / "week", progress=True, sunny_checks=0, overcast_checks=0)
+print(year)
+for method in year.methods:
+    r = year.metrics[method]
+    print(f"{method:>12}: DA {r['DA_mean']:.1f} %  sDA {r['sDA']:.1f} %  UDI {r['UDI_mean']:.1f} %  ASE {r['ASE']:.1f} %")
+sensors = year.sensors("workplane")
+mid = int(np.argmin(np.hypot(sensors[:, 0] - 2.0, sensors[:, 1] - 2.5)))  # the room's centre
+fig, ax = plt.subplots(figsize=(9, 3.5))
+for method in year.methods:
+    ax.plot(year.hourly(method, "workplane")[:, mid], label=method, lw=1)  # (hours, sensors)
+ax.set(xlabel="hour of the week (from 18 March, 0 h)", ylabel="lux",
+       title=f"work plane at ({sensors[mid, 0]:.2f}, {sensors[mid, 1]:.2f}) m, hour by hour")
+ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5))
+fig.tight_layout()
+fig.savefig(out / "year.png", dpi=120)
+print("report:", year.report)
 print("wrote", out)

@@ -11,7 +11,8 @@ The Python face of the cfsrad Rust library (the same code as the ``cfsrad`` comm
 - ``mkillum(octree, rad, options=[...]) -> str``: the drop-in mkillum (with ``d=file.xml``);
 - ``Model.load(path)``: your building (a cfsrad.toml or a honeybee folder), ``.check()``,
   ``.run(sky=...)``: one moment (as ``cfsrad run --model``), a ``Moment`` with lux per grid
-  and a picture per view as numpy arrays;
+  and a picture per view as numpy arrays; ``.annual(weather)``: a year (as ``cfsrad annual
+  --model``), an ``Annual`` with ``.hourly(method, grid)`` (hours x sensors), ``.metrics``;
 - ``reference.direct(...)``: the exact direct light of a window in a black room;
 - ``synth(kind, out)``: synthetic IEA 21 data sets with known answers;
 - ``Error``: what every failure raises, with the command line's ``file:line: what`` message.
@@ -21,8 +22,8 @@ stopped and nothing partial is written. The Radiance engine is found or installe
 command line does it (``engine_path()``).
 """
 
-from ._cfsrad import Basis, Bsdf, Error, Model, Moment, convert, engine_path, engine_program, mkillum, synth
+from ._cfsrad import Annual, Basis, Bsdf, Error, Model, Moment, convert, engine_path, engine_program, mkillum, synth
 from . import reference
 
-__all__ = ["Basis", "Bsdf", "Error", "Model", "Moment", "convert", "engine_path", "engine_program", "mkillum", "reference", "synth"]
+__all__ = ["Annual", "Basis", "Bsdf", "Error", "Model", "Moment", "convert", "engine_path", "engine_program", "mkillum", "reference", "synth"]
 __version__ = "0.1.0"

@@ -105,6 +105,37 @@ class Moment:
     @property
     def warnings(self) -> list[str]: ...
 
+class Annual:
+    """A year's results (what `Model.annual` returns): hourly lux per method and grid as
+    numpy arrays of shape (hours, sensors), the metrics and files of `cfsrad annual`."""
+
+    def hourly(self, method: str, grid: str) -> npt.NDArray[np.float64]:
+        """(hours, sensors), lux: row h is the weather's hour h (`hours[h]`), column s the
+        grid's sensor s (`sensors(grid)[s]`); the values of `<method>/<grid>.csv`."""
+    def sensors(self, grid: str) -> npt.NDArray[np.float64]:
+        """(sensors, 6): x y z dx dy dz, as the year used them (`sensors/<grid>.pts`)."""
+    @property
+    def hours(self) -> npt.NDArray[np.uint32]:
+        """(hours, 3): month, day, the file's hour label (1..24)."""
+    @property
+    def methods(self) -> list[str]:
+        """"cfsrad", "three-phase", "five-phase"."""
+    @property
+    def grids(self) -> list[str]: ...
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """annual.json's "methods": DA_mean, sDA, UDI_mean, ASE, ... per method (and per grid
+        under "grids")."""
+    @property
+    def results(self) -> dict[str, Any]:
+        """All of annual.json."""
+    @property
+    def report(self) -> Optional[str]:
+        """The path of report.html; None when `out=` was not given."""
+    @property
+    def out(self) -> Optional[str]:
+        """The output directory, None when `out=` was not given."""
+
 class Model:
     """Your building: Radiance files, windows (plain or CFS), grids, views, site."""
 
@@ -121,10 +152,33 @@ class Model:
         quick: bool = False,
         variants: Optional[Mapping[str, PathLike]] = None,
         progress: Union[bool, Callable[[str], Any], None] = None,
+        *,
+        ab: int = ...,
+        ad: int = ...,
     ) -> Moment:
         """One moment, as `cfsrad run --model`: sky= a file or Radiance text, or weather= with
         at="M/D/H"; method "mkillum", "bsdf" or "auto"; out= a directory for the files (None:
-        none kept); progress=True prints each step to stderr, a callable gets each step."""
+        none kept); progress=True prints each step to stderr, a callable gets each step;
+        ab=, ad= as `cfsrad run --ab --ad`."""
+    def annual(
+        self,
+        weather: PathLike,
+        quick: bool = False,
+        out: Optional[PathLike] = None,
+        variants: Optional[Mapping[str, Union[PathLike, Sequence[PathLike]]]] = None,
+        progress: Union[bool, Callable[[str], Any], None] = None,
+        *,
+        sunny_checks: int = ...,
+        overcast_checks: int = ...,
+        ab: int = ...,
+        v_ab: int = ...,
+        ad: int = ...,
+        truth_ab: int = ...,
+        sensor_block: int = ...,
+    ) -> Annual:
+        """A year, as `cfsrad annual --model M --weather W`: weather= an EPW, WEA or TMY3 CSV
+        file or "tmy3[:ID]"; quick as --quick; out= a directory for the files (None: none
+        kept); the keywords are the command line's --sunny-checks, --ab, ... options."""
     @property
     def name(self) -> str: ...
     @property

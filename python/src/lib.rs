@@ -2,6 +2,7 @@
 //! cfsrad crate. Nothing is computed here; every call goes to the library, the way the
 //! command line does.
 
+mod annual;
 mod bsdf;
 mod call;
 mod mkillum;
@@ -78,6 +79,7 @@ fn _cfsrad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<bsdf::Basis>()?;
     m.add_class::<model::Model>()?;
     m.add_class::<run::Moment>()?;
+    m.add_class::<annual::Annual>()?;
     m.add_function(wrap_pyfunction!(bsdf::convert, m)?)?;
     m.add_function(wrap_pyfunction!(mkillum::mkillum, m)?)?;
     m.add_function(wrap_pyfunction!(reference::reference_direct, m)?)?;

@@ -76,12 +76,14 @@ impl Model {
     /// progress: True prints each step to sys.stderr (a line per step, with the elapsed
     /// time); a callable gets each step's message (a str) as it starts; an exception it
     /// raises stops the run and is raised from run().
+    /// settings: ab=, ad= as `cfsrad run --ab --ad` (the grids' rtrace and the pictures'
+    /// rpict; None of them: the defaults, or --quick's).
     ///
     /// The model is checked first (undefined modifiers located to file:line, each window's
     /// room side found); every failure raises cfsrad.Error with the command line's message.
     /// Ctrl-C stops the engine's programs and raises KeyboardInterrupt; nothing partial is
     /// left in `out` (an earlier run's directory there is kept).
-    #[pyo3(signature = (sky=None, weather=None, at=None, method="mkillum", out=None, quick=false, variants=None, progress=None))]
+    #[pyo3(signature = (sky=None, weather=None, at=None, method="mkillum", out=None, quick=false, variants=None, progress=None, **settings))]
     #[allow(clippy::too_many_arguments)]
     fn run(
         &self,
@@ -94,13 +96,59 @@ impl Model {
         quick: bool,
         variants: Option<&Bound<'_, PyDict>>,
         progress: Option<&Bound<'_, PyAny>>,
+        settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<crate::run::Moment> {
         let mut vs = Vec::new();
         for (k, v) in variants.into_iter().flat_map(|d| d.iter()) {
             vs.push((k.extract::<String>()?, v.extract::<PathBuf>()?));
         }
-        let a = crate::run::RunArgs { sky: crate::run::sky_arg(sky)?, weather, at, method: method.to_string(), out, quick, variants: vs };
+        let a = crate::run::RunArgs { sky: crate::run::sky_arg(sky)?, weather, at, method: method.to_string(), out, quick, variants: vs, ambient: crate::run::ambient(settings)? };
         crate::run::run(py, self, a, progress)
+    }
+
+    /// Computes a year, as `cfsrad annual --model M --weather W` does, and returns a
+    /// `cfsrad.Annual`: `.hourly(method, grid)` (numpy (hours, sensors), lux) for each of
+    /// `.methods` ("cfsrad", "three-phase", "five-phase") and `.grids`, `.metrics` (annual.json's
+    /// DA, sDA, UDI, ASE per method and grid), `.report` (report.html, with `out=`).
+    ///
+    /// weather: an EPW, WEA or TMY3 CSV file, or "tmy3" / "tmy3:ID" (a real year fetched as
+    /// `cfsrad annual --weather tmy3:ID` does). quick: fewer sensors, a coarser sky, fewer
+    /// check hours (`--quick`). out: a directory for the command line's files
+    /// (`<method>/<grid>.csv`, annual.json, report.html, ...), written whole at the end or not
+    /// at all (unlike the command line, a failed run leaves no `work/` either); None (the
+    /// default) keeps no file. variants: {window: "b.xml"} or {window: ["a.xml", "b.xml"]}
+    /// as `--variant WINDOW=a.xml,b.xml` (the first replaces the window's CFS, the others are
+    /// variants under `out/variants/`). progress: as for run(). settings: the command line's
+    /// options as keywords: sunny_checks, overcast_checks (check hours against the
+    /// ray-traced truth; 0 for none), ab, v_ab, ad, truth_ab, sensor_block.
+    ///
+    /// The model needs a CFS window and units; every failure raises cfsrad.Error with the
+    /// command line's message (a bad weather file: `file:line: what`). Ctrl-C stops the
+    /// engine's programs and raises KeyboardInterrupt, leaving nothing in `out`.
+    #[pyo3(signature = (weather, quick=false, out=None, variants=None, progress=None, **settings))]
+    // The Python signature's keyword arguments, one parameter each (as `run`).
+    #[allow(clippy::too_many_arguments)]
+    fn annual(
+        &self,
+        py: Python<'_>,
+        weather: PathBuf,
+        quick: bool,
+        out: Option<PathBuf>,
+        variants: Option<&Bound<'_, PyDict>>,
+        progress: Option<&Bound<'_, PyAny>>,
+        settings: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<crate::annual::Annual> {
+        let mut vs = Vec::new();
+        for (k, v) in variants.into_iter().flat_map(|d| d.iter()) {
+            let files: Vec<PathBuf> = match v.extract::<PathBuf>() {
+                Ok(f) => vec![f],
+                Err(_) => v.extract().map_err(|_| crate::Error::new_err("variants: expected {window: path or [paths]}"))?,
+            };
+            vs.push((k.extract::<String>()?, files));
+        }
+        let a = crate::annual::AnnualArgs { weather, quick, out, variants: vs, settings: crate::annual::overrides(settings)? };
+        let path = self.get().path.clone();
+        crate::annual::annual(py, &path, a, progress)
     }
 
     /// The model's name ([model] name).

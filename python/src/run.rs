@@ -75,14 +75,14 @@ impl Moment {
 
 /// Where progress goes: nowhere, to `sys.stderr` (as the command line's spinner, a line per
 /// step), or to a callable taking the step's message.
-enum Progress {
+pub(crate) enum Progress {
     Quiet,
     Print(Instant),
     Call(Py<PyAny>),
 }
 
 impl Progress {
-    fn from_arg(p: Option<&Bound<'_, PyAny>>) -> PyResult<Progress> {
+    pub(crate) fn from_arg(p: Option<&Bound<'_, PyAny>>) -> PyResult<Progress> {
         let Some(p) = p else { return Ok(Progress::Quiet) };
         if p.is_none() {
             return Ok(Progress::Quiet);
@@ -98,7 +98,7 @@ impl Progress {
 
     /// Tells the step (from the worker thread). A callable that raises stops the run: its
     /// exception is kept in `failed` and raised when the work has unwound.
-    fn report(&self, step: &str, failed: &Mutex<Option<PyErr>>) {
+    pub(crate) fn report(&self, step: &str, failed: &Mutex<Option<PyErr>>) {
         match self {
             Progress::Quiet => {}
             Progress::Print(t0) => Python::attach(|py| {
@@ -151,6 +151,23 @@ pub struct RunArgs {
     pub out: Option<PathBuf>,
     pub quick: bool,
     pub variants: Vec<(String, PathBuf)>,
+    /// `ab=`, `ad=` as `cfsrad run --ab --ad`.
+    pub ambient: (Option<u32>, Option<u32>),
+}
+
+/// `Model.run`'s keyword settings, as the command line's options.
+pub fn ambient(settings: Option<&Bound<'_, PyDict>>) -> PyResult<(Option<u32>, Option<u32>)> {
+    let (mut ab, mut ad) = (None, None);
+    for (k, v) in settings.into_iter().flat_map(|d| d.iter()) {
+        let key: String = k.extract()?;
+        let slot = match key.as_str() {
+            "ab" => &mut ab,
+            "ad" => &mut ad,
+            _ => return Err(Error::new_err(format!("{key}: not a setting of Model.run (ab, ad)"))),
+        };
+        *slot = Some(v.extract::<u32>().map_err(|_| Error::new_err(format!("{key}={v}: expected a whole number ≥ 0")))?);
+    }
+    Ok((ab, ad))
 }
 
 fn moment_sky(engine: &cfsrad::engine::Engine, model: &cfsrad::model::Model, a: &RunArgs) -> anyhow::Result<lib::MomentSky> {
@@ -176,7 +193,7 @@ pub fn run(py: Python<'_>, model: &crate::model::Model, a: RunArgs, progress: Op
         let sky = moment_sky(engine, &m, &a)?;
         let specs: Vec<String> = a.variants.iter().map(|(w, f)| format!("{w}={}", f.display())).collect();
         let variants = lib::parse_variants(&m, &specs)?;
-        let mut settings = Settings::new(a.quick);
+        let mut settings = Settings::new(a.quick).ambient(a.ambient.0, a.ambient.1);
         settings.mkillum_program = mkillum.clone();
         let opts = Options { method, settings, variants };
         // Without out= the run's files go to a temporary directory removed at the end.
@@ -200,7 +217,7 @@ pub fn run(py: Python<'_>, model: &crate::model::Model, a: RunArgs, progress: Op
 /// The mkillum program the scene build runs: the crate's own search first (CFSRAD_MKILLUM, a
 /// binary beside the running program), else the `cfsrad-mkillum` script pip installed beside
 /// this interpreter, else one on PATH. None: the build says it cannot find one.
-fn mkillum_program(py: Python<'_>) -> PyResult<Option<PathBuf>> {
+pub(crate) fn mkillum_program(py: Python<'_>) -> PyResult<Option<PathBuf>> {
     if cfsrad::scene::find_mkillum().is_some() {
         return Ok(None);
     }

@@ -145,3 +145,25 @@ def test_ctrl_c_during_a_run_leaves_no_output(tmp_path, redirect_set):
     assert list(tmp.iterdir()) == [], "temporary files left"
     alive = [(p, c) for p, c in seen if pathlib.Path(f"/proc/{p}").exists() and pathlib.Path(f"/proc/{p}/comm").read_text().strip() == c]
     assert alive == [], f"still running after Ctrl-C: {alive}"
+
+
+def test_run_with_your_ambient_settings_gives_the_cli_numbers(tmp_path, redirect_set, cli):
+    toml = box_model(tmp_path, redirect_set)  # no view: the grid alone
+    sky = tmp_path / "sky.rad"
+    sky.write_text(run_engine("gensky", 3, 21, 12, "+s", "-a", 46.5, "-o", -6.6, "-m", -15).decode() + GLOWS)
+    cli("run", "--model", toml, "--sky", sky, "--quick", "--ab", 1, "--ad", 128, "--no-progress", "--out", tmp_path / "cli")
+    m = cfsrad.Model.load(toml)
+    r = m.run(sky=sky, quick=True, ab=1, ad=128)
+    csv = (tmp_path / "cli" / "floor.csv").read_text()
+    assert [f"{v:.3f}" for v in r.illuminance["floor"]] == [line.rsplit(",", 1)[1] for line in csv.splitlines()[1:]]
+    grid = r.results["settings"]["grid"]
+    assert "-ab 1" in grid and "-ad 128" in grid
+    assert grid == json.loads((tmp_path / "cli" / "results.json").read_text())["settings"]["grid"]
+    # --quick's own -ab 2 lights the room more (one more bounce): other numbers.
+    default = m.run(sky=sky, quick=True)
+    assert "-ab 2" in default.results["settings"]["grid"]
+    assert default.illuminance["floor"].mean() > r.illuminance["floor"].mean()
+    with pytest.raises(cfsrad.Error, match=r"aa: not a setting of Model\.run \(ab, ad\)"):
+        m.run(sky=sky, quick=True, aa=0.1)
+    with pytest.raises(cfsrad.Error, match=r"ab=-1: expected a whole number"):
+        m.run(sky=sky, quick=True, ab=-1)

@@ -33,11 +33,15 @@ fn compare(truth: &[f64], value: &dyn Fn(usize, usize) -> f64, rows: Range<usize
 
 /// The truth at the check hours and each method's error, for all sensors, per grid, and
 /// per CFS window (its contribution against its light alone).
-pub fn run(ctx: &Ctx, w: &Weather, years: &[MethodYear]) -> anyhow::Result<Checks> {
-    let st = &ctx.st;
-    let hours = truth::pick(w, st.sunny_checks, st.overcast_checks);
-    let bsdf = pipeline::bsdf_of(ctx.model);
-    let tr = truth::run(ctx.engine, ctx.model, &bsdf, w, &hours, &ctx.sensors, st, &ctx.work.join("truth"))?;
+/// `given`: the hours' truth traced before (a plan's truth stages, in `hours` order), else
+/// traced here.
+pub fn run(ctx: &Ctx, w: &Weather, years: &[MethodYear], given: Option<Vec<truth::TruthHour>>) -> anyhow::Result<Checks> {
+    let hours = hours(ctx, w);
+    let tr = match given {
+        Some(t) if t.len() == hours.len() => t,
+        Some(t) => anyhow::bail!("{} check hours' truth given, {} check hours picked from the weather", t.len(), hours.len()),
+        None => traced(ctx, w, &hours)?,
+    };
     let (nh, ns) = (w.hours.len(), ctx.sensors.len());
     let wins = ctx.cfs_windows();
     let mut out = Vec::new();
@@ -69,6 +73,17 @@ pub fn run(ctx: &Ctx, w: &Weather, years: &[MethodYear]) -> anyhow::Result<Check
         out.push(c);
     }
     Ok(Checks { hours, json: out })
+}
+
+/// The check hours picked from the weather (hour indices).
+pub fn hours(ctx: &Ctx, w: &Weather) -> Vec<usize> {
+    truth::pick(w, ctx.st.sunny_checks, ctx.st.overcast_checks)
+}
+
+/// The ray-traced truth of `hours`, through the model's CFS files (the variant's, for its window).
+pub fn traced(ctx: &Ctx, w: &Weather, hours: &[usize]) -> anyhow::Result<Vec<truth::TruthHour>> {
+    let bsdf = pipeline::bsdf_of(ctx.model);
+    truth::run(ctx.engine, ctx.model, &bsdf, w, hours, &ctx.sensors, &ctx.st, &ctx.work.join("truth"))
 }
 
 /// The sun through the first sunny check day every 10 minutes, through the first CFS window:

@@ -60,7 +60,7 @@ pub struct Options {
 }
 
 /// The knobs, by `--quick` or not.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Settings {
     /// Reinhart subdivision of the sky.
     pub mf: u32,
@@ -82,7 +82,17 @@ pub struct Settings {
     pub truth_samples: u32,
     pub truth_ab: u32,
     pub truth_ad: u32,
+    /// Sensors per sensor run (`stages::sensor_blocks`; a plan's job array of that stage).
+    #[serde(default = "sensor_block")]
+    pub sensor_block: usize,
 }
+
+fn sensor_block() -> usize {
+    SENSOR_BLOCK
+}
+
+/// Sensors per sensor run by default: one run up to this many (the LESO office has 55).
+pub const SENSOR_BLOCK: usize = 2000;
 
 impl Settings {
     /// Bounces: the truth at -ab 6 is within 0.7–1.6 % of -ab 5 on the CFS alone (the
@@ -92,9 +102,9 @@ impl Settings {
     /// check hours (1.7–2.7 % at 8192, docs/annual.md), for 17 s more CPU.
     pub fn new(quick: bool) -> Settings {
         if quick {
-            Settings { mf: 1, ab: 6, v_ab: 7, ad: 8192, d_rays: 200, sunny_checks: 3, overcast_checks: 1, truth_samples: 1000, truth_ab: 6, truth_ad: 1024 }
+            Settings { mf: 1, ab: 6, v_ab: 7, ad: 8192, d_rays: 200, sunny_checks: 3, overcast_checks: 1, truth_samples: 1000, truth_ab: 6, truth_ad: 1024, sensor_block: SENSOR_BLOCK }
         } else {
-            Settings { mf: 2, ab: 6, v_ab: 7, ad: 8192, d_rays: 1000, sunny_checks: 12, overcast_checks: 2, truth_samples: 4000, truth_ab: 6, truth_ad: 4096 }
+            Settings { mf: 2, ab: 6, v_ab: 7, ad: 8192, d_rays: 1000, sunny_checks: 12, overcast_checks: 2, truth_samples: 4000, truth_ab: 6, truth_ad: 4096, sensor_block: SENSOR_BLOCK }
         }
     }
 }
@@ -182,15 +192,43 @@ pub(crate) fn add(a: &Mat, b: &Mat) -> Mat {
 }
 
 /// Runs everything; writes the output contract into `opts.out`; returns annual.json's value.
+/// A run that fails removes the output folder it made (no partial output left behind).
 pub fn run(opts: &Options) -> anyhow::Result<Value> {
+    let made = !opts.out.exists();
+    let out = out_dir(&opts.out)?;
+    let r = session(opts, &out.join("work"), |s| {
+        let sh = pipeline::shared(&s.ctx, &s.w, &s.loaded.cfs)?;
+        finish(s, sh, None, opts, &out)
+    });
+    if r.is_err() && made {
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    r
+}
+
+/// The output folder, made and absolute.
+pub fn out_dir(out: &Path) -> anyhow::Result<PathBuf> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    Ok(out.canonicalize()?)
+}
+
+/// What every stage of a unit starts from: the model and its CFS data loaded, the weather
+/// at the model's site, the stages' context (work files in `ctx.work`).
+pub struct Session<'a> {
+    pub ctx: stages::Ctx<'a>,
+    pub w: Weather,
+    pub loaded: &'a pipeline::Loaded,
+    pub(crate) total: Clock,
+}
+
+/// Loads what `opts` names (work files into `work`) and runs `f` on it: the one-process
+/// run and each stage of a plan start here.
+pub fn session<T>(opts: &Options, work: &Path, f: impl FnOnce(&Session) -> anyhow::Result<T>) -> anyhow::Result<T> {
     let engine = Engine::ensure()?;
     let st = opts.settings.clone().unwrap_or_else(|| Settings::new(opts.quick));
     let mut w = weather::read(&opts.weather)?;
-    let out = &opts.out;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let out = out.canonicalize()?;
-    let work = out.join("work");
-    std::fs::create_dir_all(&work)?;
+    std::fs::create_dir_all(work).with_context(|| format!("cannot create {}", work.display()))?;
+    let work = work.canonicalize()?;
     let total = Clock::start();
     let loaded = pipeline::load(opts, engine, &work)?;
     let model = &loaded.model;
@@ -200,9 +238,16 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
     if sensors.is_empty() {
         anyhow::bail!("{}: the model has no sensors (add a [[grid]])", model.path.display());
     }
-    let ctx = stages::Ctx { engine, model, work: work.clone(), st: st.clone(), sensors, grids, offset: model.from_metres(0.005), runs: std::cell::Cell::new(0) };
+    let ctx = stages::Ctx { engine, model, work, st, sensors, grids, offset: model.from_metres(0.005), runs: std::cell::Cell::new(0) };
+    f(&Session { ctx, w, loaded: &loaded, total })
+}
+
+/// Stages 5–7 from the shared matrices `sh`: each window's variant, every method's year,
+/// the extra variants, the check hours; the output contract written into `out`.
+/// `truth`: the check hours' truth traced by a plan's stages (None: traced here).
+pub fn finish(s: &Session, sh: pipeline::Shared, truth: Option<Vec<truth::TruthHour>>, opts: &Options, out: &Path) -> anyhow::Result<Value> {
+    let (ctx, w, loaded, st) = (&s.ctx, &s.w, s.loaded, &s.ctx.st);
     let nh = w.hours.len();
-    let sh = pipeline::shared(&ctx, &w, &loaded.cfs)?;
     let mut parts = Vec::new();
     for (k, c) in loaded.cfs.iter().enumerate() {
         parts.push(pipeline::window_parts(&sh, k, c, "")?);
@@ -210,25 +255,25 @@ pub fn run(opts: &Options) -> anyhow::Result<Value> {
     let ops: Vec<&stages::Operands> = parts.iter().map(|p| &p.ops).collect();
     let mut years = Vec::new();
     for m in 0..METHODS.len() {
-        years.push(pipeline::method_year(&ctx, m, &sh.plain, &ops, nh)?);
+        years.push(pipeline::method_year(ctx, m, &sh.plain, &ops, nh)?);
     }
     let costs = method_costs(&sh, &parts, &years);
     let first = years.iter().map(|y| y.cost).fold(sh.cost, pipeline::Cost::plus);
     let first = sh.dc_cost.iter().chain(&sh.klems_cost).chain(parts.iter().flat_map(|p| &p.cost)).fold(first, |a, b| a.plus(*b));
     let runs_first = ctx.runs.get();
-    let speed = if opts.bench { Some(timestep::measure(engine, &work, &ops_matrix(&parts[0].ops)?.0, &ops_matrix(&parts[0].ops)?.1)?) } else { None };
-    let variants = variants(&ctx, &loaded, &sh, &parts, &w, first, &out)?;
-    let checks = checks::run(&ctx, &w, &years)?;
-    let sweep = checks::sweep(&ctx, &w, &sh, &parts, &checks.hours)?;
-    let (wall, cpu) = total.read();
-    let v = output::json(&ctx, &loaded, &w, &years, &costs, &checks, json!({
+    let speed = if opts.bench { Some(timestep::measure(ctx.engine, &ctx.work, &ops_matrix(&parts[0].ops)?.0, &ops_matrix(&parts[0].ops)?.1)?) } else { None };
+    let variants = variants(ctx, loaded, &sh, &parts, w, first, out)?;
+    let checks = checks::run(ctx, w, &years, truth)?;
+    let sweep = checks::sweep(ctx, w, &sh, &parts, &checks.hours)?;
+    let (wall, cpu) = s.total.read();
+    let v = output::json(ctx, loaded, w, &years, &costs, &checks, json!({
         "settings": st, "quick": opts.quick, "speed": speed, "sun_sweep": sweep, "variants": variants,
         "rcontrib_runs": runs_first,
         "shared": { "wall_s": sh.cost.wall_s, "cpu_s": sh.cost.cpu_s, "what": "gendaymtx, gendaylit per hour, the sensor runs (V of every CFS window, the plain glazing's coefficients) (counted in every method)" },
         "first": first,
         "total": { "wall_s": wall, "cpu_s": cpu },
     }))?;
-    output::write_all(&ctx, &loaded, &w, &years, &v, &out)?;
+    output::write_all(ctx, loaded, w, &years, &v, out)?;
     Ok(v)
 }
 

@@ -137,3 +137,13 @@ pub fn write_all(ctx: &Ctx, l: &Loaded, w: &Weather, years: &[MethodYear], v: &V
     super::report::write(out, v, w, ctx, years)?;
     write(&out.join("annual.json"), &serde_json::to_string_pretty(v)?)
 }
+
+/// Each method's metrics over all sensors and what it cost, one line each (stderr; a
+/// plan's unit stage writes them into its log).
+pub fn print_metrics(v: &Value) {
+    for m in METHODS {
+        let r = &v["methods"][m];
+        let f = |k: &str| r[k].as_f64().unwrap_or(0.0);
+        eprintln!("{m:>12}: DA {:.1} %  sDA {:.1} %  UDI {:.1} %  ASE {:.1} %  ({:.0} s)", f("DA_mean"), f("sDA"), f("UDI_mean"), f("ASE"), f("wall_s"));
+    }
+}

@@ -107,10 +107,10 @@ pub fn shared(ctx: &Ctx, w: &super::weather::Weather, cfs: &[Cfs]) -> anyhow::Re
     let c = Clock::start();
     let skies = stages::skies(ctx, w)?;
     let oct = stages::octrees(ctx)?;
-    let bases: Vec<(Arc<Basis>, Arc<Basis>)> = cfs.iter().map(|c| (c.matrix().rows.clone(), c.matrix().cols.clone())).collect();
+    let bases = bases_of(cfs);
     let rows: Vec<&Basis> = bases.iter().map(|b| b.0.as_ref()).collect();
-    let runs = stages::sensor_runs(ctx, &oct, &rows, &skies)?;
-    let plain = stages::plain_operands(&runs, &skies);
+    let blocks = stages::sensor_blocks(ctx.sensors.len(), ctx.st.sensor_block);
+    let runs = stages::SensorRuns::stitch(blocks.into_iter().map(|b| stages::sensor_runs(ctx, &oct, &rows, &skies, b)).collect::<anyhow::Result<_>>()?);
     let cost = Cost::of(&c);
     let (mut dc, mut klems, mut dc_cost, mut klems_cost) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (k, b) in bases.iter().enumerate() {
@@ -121,7 +121,23 @@ pub fn shared(ctx: &Ctx, w: &super::weather::Weather, cfs: &[Cfs]) -> anyhow::Re
         klems.push(stages::window_klems(ctx, k)?);
         klems_cost.push(Cost::of(&c));
     }
-    Ok(Shared { skies, runs, plain, bases, dc, klems, cost, dc_cost, klems_cost })
+    let mut sh = Shared::of(skies, runs, bases, dc, klems);
+    (sh.cost, sh.dc_cost, sh.klems_cost) = (cost, dc_cost, klems_cost);
+    Ok(sh)
+}
+
+/// Each CFS window's bases (outgoing, incident): V and D are made in them.
+pub fn bases_of(cfs: &[Cfs]) -> Vec<(Arc<Basis>, Arc<Basis>)> {
+    cfs.iter().map(|c| (c.matrix().rows.clone(), c.matrix().cols.clone())).collect()
+}
+
+impl Shared {
+    /// The shared matrices put together (costs zero: a plan's stamps have them).
+    pub fn of(skies: Skies, runs: SensorRuns, bases: Vec<(Arc<Basis>, Arc<Basis>)>, dc: Vec<WindowDc>, klems: Vec<WindowKlems>) -> Shared {
+        let plain = stages::plain_operands(&runs, &skies);
+        let n = dc.len();
+        Shared { skies, runs, plain, bases, dc, klems, cost: Cost::default(), dc_cost: vec![Cost::default(); n], klems_cost: vec![Cost::default(); n] }
+    }
 }
 
 /// One variant of one window through every method, and what it cost (cfsrad's part, the

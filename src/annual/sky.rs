@@ -109,14 +109,9 @@ pub fn gendaylit(engine: &Engine, site: &Site, h: &Hour) -> anyhow::Result<Optio
 
 /// The `solar` light and `sun` source of gendaylit's text.
 pub fn parse_sun(text: &str) -> Option<Sun> {
-    let t: Vec<&str> = text.split_whitespace().collect();
-    let num = |i: usize| t.get(i).and_then(|s| s.parse::<f64>().ok());
-    let l = (1..t.len()).find(|&i| t[i] == "solar" && t[i - 1] == "light")?;
-    let rgb = [num(l + 4)?, num(l + 5)?, num(l + 6)?];
-    let s = (1..t.len()).find(|&i| t[i] == "source" && t[i - 1] == "solar")?;
-    let d = [num(s + 5)?, num(s + 6)?, num(s + 7)?];
-    let angle = num(s + 8)?;
-    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let sun = crate::radiance::gensky::solar_source(text)?;
+    let (rgb, d) = (sun.rgb, sun.dir);
+    let n = sun.norm();
     let radiance = 0.265 * rgb[0] + 0.670 * rgb[1] + 0.065 * rgb[2];
     if !(n.is_finite() && n > 0.0) || radiance <= 0.0 || d[2] <= 0.0 {
         return None;
@@ -124,7 +119,7 @@ pub fn parse_sun(text: &str) -> Option<Sun> {
     Some(Sun {
         dir: [d[0] / n, d[1] / n, d[2] / n],
         radiance,
-        solid_angle: 2.0 * std::f64::consts::PI * (1.0 - (angle / 2.0).to_radians().cos()),
+        solid_angle: sun.solid_angle(),
     })
 }
 

@@ -141,9 +141,19 @@ fn receivers<'a>(bases: &[&'a Basis], frames: &[dc::Frame]) -> Vec<Receiver<'a>>
     (0..bases.len()).map(|k| Receiver { modifier: dc::glow_name(k), rows: bases[k], frame: frames[k] }).collect()
 }
 
-/// Stage 3: every sensor run, all CFS windows at once (`rows[k]`: window k's outgoing basis).
-pub fn sensor_runs(ctx: &Ctx, oct: &Octrees, rows: &[&Basis], skies: &Skies) -> anyhow::Result<SensorRuns> {
-    let (e, st, sen) = (ctx.engine, &ctx.st, &ctx.sensors);
+/// The sensors of each sensor run: blocks of `Settings::sensor_block` in grid order (a
+/// plan's job array has one chunk per block). Each block is its own rcontrib/rtrace runs
+/// with `-u-` streams that start at its first sensor, so the blocks are part of the method:
+/// the one-process run uses the same ones and gives the same numbers.
+pub fn sensor_blocks(n: usize, block: usize) -> Vec<Range<usize>> {
+    let b = block.max(1);
+    (0..n.div_ceil(b)).map(|i| i * b..((i + 1) * b).min(n)).collect()
+}
+
+/// Stage 3: every sensor run of the sensors `block`, all CFS windows at once (`rows[k]`:
+/// window k's outgoing basis); every matrix has the block's sensors as rows.
+pub fn sensor_runs(ctx: &Ctx, oct: &Octrees, rows: &[&Basis], skies: &Skies, block: Range<usize>) -> anyhow::Result<SensorRuns> {
+    let (e, st, sen) = (ctx.engine, &ctx.st, &ctx.sensors[block]);
     let wins = ctx.cfs_windows();
     let frames: Vec<dc::Frame> = wins.iter().map(|w| w.frame().context("a CFS window without a BSDF frame")).collect::<anyhow::Result<_>>()?;
     let ours = receivers(rows, &frames);
@@ -175,6 +185,34 @@ pub fn sensor_runs(ctx: &Ctx, oct: &Octrees, rows: &[&Basis], skies: &Skies) -> 
     ctx.ran(2);
     let c_ind = dc::sky_indirect(e, &oct.dc, &oct.closed, &ctx.work, sen, st.mf, st.v_ab, st.ad as usize)?;
     Ok(SensorRuns { c: sm.sky, c_v, c_dir: smd.sky, c_ind, plain_sun, v, v_dir: smd.v, v_dir_k: smd_k.v })
+}
+
+impl SensorRuns {
+    /// The blocks' runs, rows stitched in block order.
+    pub fn stitch(parts: Vec<SensorRuns>) -> SensorRuns {
+        let rows = |f: &dyn Fn(&SensorRuns) -> &Mat| stack(&parts.iter().map(f).collect::<Vec<_>>());
+        let per = |f: &dyn Fn(&SensorRuns) -> &Vec<Mat>| (0..f(&parts[0]).len()).map(|k| stack(&parts.iter().map(|p| &f(p)[k]).collect::<Vec<_>>())).collect();
+        SensorRuns {
+            c: rows(&|p| &p.c),
+            c_v: rows(&|p| &p.c_v),
+            c_dir: rows(&|p| &p.c_dir),
+            c_ind: rows(&|p| &p.c_ind),
+            plain_sun: rows(&|p| &p.plain_sun),
+            v: per(&|p| &p.v),
+            v_dir: per(&|p| &p.v_dir),
+            v_dir_k: per(&|p| &p.v_dir_k),
+        }
+    }
+}
+
+/// Matrices of the same columns one under the other (also with no columns: no sun up).
+fn stack(parts: &[&Mat]) -> Mat {
+    let mut m = Mat { rows: 0, cols: parts[0].cols, v: Vec::new() };
+    for p in parts {
+        m.rows += p.rows;
+        m.v.extend_from_slice(&p.v);
+    }
+    m
 }
 
 /// One CFS window's matrices that do not depend on its CFS data beyond the bases: D in the

@@ -4,9 +4,10 @@
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 
 use super::dc::Mat;
+use super::threephase::write_matrix;
 use crate::engine::Engine;
 use crate::radiance::Run;
 
@@ -66,20 +67,6 @@ pub fn vcat(parts: &[&Mat]) -> Mat {
     Mat { rows: v.len() / cols.max(1), cols, v }
 }
 
-fn write_rmtx(path: &Path, m: &Mat) -> anyhow::Result<()> {
-    crate::fsutil::write_atomic(path, |w| {
-        write!(w, "#?RADIANCE\nNROWS={}\nNCOLS={}\nNCOMP=3\nFORMAT=float\n\n", m.rows, m.cols)?;
-        let mut buf = Vec::with_capacity(m.v.len() * 12);
-        for x in &m.v {
-            for _ in 0..3 {
-                buf.extend_from_slice(&x.to_ne_bytes());
-            }
-        }
-        w.write_all(&buf)
-    })
-    .with_context(|| format!("writing {}", path.display()))
-}
-
 /// What the speed measurement found (seconds).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Speed {
@@ -111,8 +98,8 @@ pub fn measure(engine: &Engine, dir: &Path, m: &Mat, s: &Mat) -> anyhow::Result<
         ours_rgb_s += dt;
     }
     let (mp, sp) = (dir.join("bench_dc.mtx"), dir.join("bench_sky.mtx"));
-    write_rmtx(&mp, m)?;
-    write_rmtx(&sp, s)?;
+    write_matrix(&mp, m)?;
+    write_matrix(&sp, s)?;
     let t = Instant::now();
     let out = Run::new(engine, "dctimestep").args(["-od"]).arg(&mp).arg(&sp).output(None)?;
     let dctimestep_s = t.elapsed().as_secs_f64();

@@ -53,16 +53,9 @@ pub fn window_frame() -> Frame {
 
 /// The sun of gensky's output: (unit vector toward it, luminance × solid angle).
 pub fn sun_of(sky_text: &str) -> Option<([f64; 3], f64)> {
-    let t: Vec<&str> = sky_text.split_whitespace().collect();
-    let num = |i: usize| t.get(i).and_then(|s| s.parse::<f64>().ok());
-    let l = (1..t.len()).find(|&i| t[i] == "solar" && t[i - 1] == "light")?;
-    let rgb = [num(l + 4)?, num(l + 5)?, num(l + 6)?];
-    let s = (1..t.len()).find(|&i| t[i] == "source" && t[i - 1] == "solar")?;
-    let d = [num(s + 5)?, num(s + 6)?, num(s + 7)?];
-    let angle = num(s + 8)?;
-    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    let omega = 2.0 * std::f64::consts::PI * (1.0 - (angle / 2.0).to_radians().cos());
-    Some((d.map(|x| x / n), picture::luminance64(rgb) * omega))
+    let sun = crate::radiance::gensky::solar_source(sky_text)?;
+    let n = sun.norm();
+    Some((sun.dir.map(|x| x / n), picture::luminance64(sun.rgb) * sun.solid_angle()))
 }
 
 /// Measures the light on the window: `SKY_RAYS_PER_PATCH` rays per patch through upstream

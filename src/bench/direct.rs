@@ -171,20 +171,7 @@ pub(super) fn run(ctx: &Ctx, cfg: &Config, epfl: &Matrix, pr: &Progress) -> anyh
         for (method, settings) in methods(cfg) {
             method_rows(&sky, &method, &settings, &mut rows)?;
         }
-        let (ratios, workaround_bias) = rows::finish(&mut rows);
-        out.push(SceneResult {
-            key: key.into(),
-            label: spec.label.clone(),
-            grid_points: reference.values.len(),
-            reference,
-            rows,
-            ratios,
-            ratios_radiosity: Vec::new(),
-            auto: Vec::new(),
-            workaround_bias,
-            radiosity: None,
-            seconds: t0.elapsed().as_secs_f64(),
-        });
+        out.push(SceneResult::finished(key, &spec.label, reference, rows, t0));
     }
     Ok(out)
 }

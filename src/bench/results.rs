@@ -125,6 +125,27 @@ pub struct SceneResult {
     pub seconds: f64,
 }
 
+impl SceneResult {
+    /// A scene's result from its rows (their Pareto front and time ratios marked here),
+    /// `t0` when the scene began; no radiosity reference and no auto decisions yet.
+    pub(super) fn finished(key: &str, label: &str, reference: Reference, mut rows: Vec<Row>, t0: Instant) -> SceneResult {
+        let (ratios, workaround_bias) = rows::finish(&mut rows);
+        SceneResult {
+            key: key.into(),
+            label: label.into(),
+            grid_points: reference.values.len(),
+            reference,
+            rows,
+            ratios,
+            ratios_radiosity: Vec::new(),
+            auto: Vec::new(),
+            workaround_bias,
+            radiosity: None,
+            seconds: t0.elapsed().as_secs_f64(),
+        }
+    }
+}
+
 /// Everything a run produced.
 #[derive(Debug, Clone, Serialize)]
 pub struct Study {

@@ -57,20 +57,13 @@ pub(super) fn run_scene(
         }
     }
     let ratios_radiosity = ratios_radiosity(&rows);
-    let (ratios, workaround_bias) = rows::finish(&mut rows);
-    Ok((SceneResult {
-        key: key.into(),
-        label: spec.label.clone(),
-        grid_points: reference.values.len(),
-        reference,
-        rows,
-        ratios,
+    let result = SceneResult {
         ratios_radiosity,
         auto: decisions,
-        workaround_bias,
         radiosity,
-        seconds: t0.elapsed().as_secs_f64(),
-    }, solution))
+        ..SceneResult::finished(key, &spec.label, reference, rows, t0)
+    };
+    Ok((result, solution))
 }
 
 /// The reference: the BSDF material, two runs with different random streams (and two

@@ -18,9 +18,11 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub write_synthetic_epw: Option<PathBuf>,
     /// The model: a cfsrad.toml, or a directory with one (or a honeybee-radiance folder).
-    /// Default: the built-in LESO office (examples/leso).
+    /// Default: the built-in LESO office (examples/leso). Repeatable with --plan: a study
+    /// over several models (every model × weather × variant; a `WINDOW=` variant needs that
+    /// window in every model).
     #[arg(long)]
-    pub model: Option<PathBuf>,
+    pub model: Vec<PathBuf>,
     /// Without --model: the LESO office's CFS as a BSDF XML file (default: the demo's
     /// synthetic sample, not measured).
     #[arg(long, conflicts_with = "model")]
@@ -57,6 +59,10 @@ pub struct Args {
     /// Ambient bounces of the check hours' truth (default 6).
     #[arg(long)]
     pub truth_ab: Option<u32>,
+    /// Sensors per sensor run (default 2000): a larger grid runs in blocks, and a plan's
+    /// sensor stage is a job array of one chunk per block (the same blocks in one process).
+    #[arg(long)]
+    pub sensor_block: Option<usize>,
     /// Output directory.
     #[arg(long, default_value = "annual-out")]
     pub out: PathBuf,
@@ -85,15 +91,9 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         }
         return Ok(0);
     }
-    let mut st = crate::annual::Settings::new(a.quick);
-    st.sunny_checks = a.sunny_checks.unwrap_or(st.sunny_checks);
-    st.overcast_checks = a.overcast_checks.unwrap_or(st.overcast_checks);
-    st.ab = a.ab.unwrap_or(st.ab);
-    st.ad = a.ad.unwrap_or(st.ad);
-    st.truth_ab = a.truth_ab.unwrap_or(st.truth_ab);
-    st.v_ab = a.v_ab.unwrap_or(st.ab + 1);
+    let st = Overrides { sunny_checks: a.sunny_checks, overcast_checks: a.overcast_checks, ab: a.ab, v_ab: a.v_ab, ad: a.ad, truth_ab: a.truth_ab, sensor_block: a.sensor_block }.settings(a.quick);
     if let Some(dir) = &a.plan {
-        return super::plan::annual(dir, &a.weather, a.model.as_deref(), &a.variant, a.xml.as_deref(), a.quick, st, &a.run);
+        return super::plan::annual(dir, &a.weather, &a.model, &a.variant, a.xml.as_deref(), a.quick, st, &a.run);
     }
     let weather = match a.weather.as_slice() {
         [w] => weather::fetch::resolve(w)?,
@@ -101,14 +101,45 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         _ => anyhow::bail!("several --weather files make a study: add --plan DIR"),
     };
     let variants = a.variant.iter().map(|v| parse_variant(v)).collect::<anyhow::Result<Vec<_>>>()?;
-    let opts = crate::annual::Options { weather, model: a.model, xml: a.xml, variants, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: Some(st) };
+    let model = match a.model.as_slice() {
+        [] => None,
+        [m] => Some(m.clone()),
+        _ => anyhow::bail!("several --model make a study: add --plan DIR"),
+    };
+    let opts = crate::annual::Options { weather, model, xml: a.xml, variants, quick: a.quick, out: a.out.clone(), bench: a.bench, settings: Some(st) };
     let v = crate::annual::run(&opts)?;
-    for m in crate::annual::METHODS {
-        let r = &v["methods"][m];
-        eprintln!("{m:>12}: DA {:.1} %  sDA {:.1} %  UDI {:.1} %  ASE {:.1} %  ({:.0} s)", r["DA_mean"].as_f64().unwrap_or(0.0), r["sDA"].as_f64().unwrap_or(0.0), r["UDI_mean"].as_f64().unwrap_or(0.0), r["ASE"].as_f64().unwrap_or(0.0), r["wall_s"].as_f64().unwrap_or(0.0));
-    }
+    crate::annual::output::print_metrics(&v);
     eprintln!("report: {}", a.out.join("report.html").display());
     Ok(0)
+}
+
+/// The settings' options (`--ab`, `--sunny-checks`, ...): also the keyword arguments of the
+/// Python package's `Model.annual`, so that both make the same `Settings`.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    pub sunny_checks: Option<usize>,
+    pub overcast_checks: Option<usize>,
+    pub ab: Option<u32>,
+    pub v_ab: Option<u32>,
+    pub ad: Option<u32>,
+    pub truth_ab: Option<u32>,
+    pub sensor_block: Option<usize>,
+}
+
+impl Overrides {
+    /// `--quick`'s settings (or the full ones) with the options given; V's bounces follow
+    /// `--ab` unless `--v-ab` is given.
+    pub fn settings(&self, quick: bool) -> crate::annual::Settings {
+        let mut st = crate::annual::Settings::new(quick);
+        st.sunny_checks = self.sunny_checks.unwrap_or(st.sunny_checks);
+        st.overcast_checks = self.overcast_checks.unwrap_or(st.overcast_checks);
+        st.ab = self.ab.unwrap_or(st.ab);
+        st.ad = self.ad.unwrap_or(st.ad);
+        st.truth_ab = self.truth_ab.unwrap_or(st.truth_ab);
+        st.v_ab = self.v_ab.unwrap_or(st.ab + 1);
+        st.sensor_block = self.sensor_block.unwrap_or(st.sensor_block).max(1);
+        st
+    }
 }
 
 /// `WINDOW=a.xml,b.xml`.

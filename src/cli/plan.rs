@@ -109,11 +109,11 @@ fn show(dir: &std::path::Path, json: bool) -> anyhow::Result<i32> {
 
 /// `cfsrad annual --plan DIR ...`: the study's plan written; run too when --executor is given.
 #[allow(clippy::too_many_arguments)]
-pub fn annual(dir: &std::path::Path, weathers: &[PathBuf], model: Option<&std::path::Path>, variants: &[String], xml: Option<&std::path::Path>, quick: bool, settings: crate::annual::Settings, flags: &RunFlags) -> anyhow::Result<i32> {
+pub fn annual(dir: &std::path::Path, weathers: &[PathBuf], models: &[PathBuf], variants: &[String], xml: Option<&std::path::Path>, quick: bool, settings: crate::annual::Settings, flags: &RunFlags) -> anyhow::Result<i32> {
     let weathers = weathers.iter().map(|w| crate::annual::weather::fetch::resolve(w).map_err(anyhow::Error::from)).collect::<anyhow::Result<Vec<_>>>()?;
     let mut list: Vec<(Option<String>, PathBuf)> = xml.map(|x| (None, x.to_path_buf())).into_iter().collect();
     for v in variants {
-        if model.is_none() {
+        if models.is_empty() {
             list.push((None, PathBuf::from(v)));
             continue;
         }
@@ -121,8 +121,7 @@ pub fn annual(dir: &std::path::Path, weathers: &[PathBuf], model: Option<&std::p
         let (w, files) = super::annual::parse_variant(v).map_err(|e| anyhow::anyhow!("{e} (with --model, a plan's variant names its window)"))?;
         list.extend(files.into_iter().map(|f| (Some(w.clone()), f)));
     }
-    let models = model.map(|m| m.to_path_buf()).into_iter().collect();
-    let spec = cluster::study::Spec { models, weathers, variants: list, quick, settings };
+    let spec = cluster::study::Spec { models: models.to_vec(), weathers, variants: list, quick, settings };
     let plan = cluster::study::build(&spec, dir)?;
     eprintln!("wrote {} ({} stages)", plan.dir.join(cluster::plan::PLAN_FILE).display(), plan.stages.len());
     if flags.executor.is_none() {

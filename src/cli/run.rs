@@ -34,6 +34,14 @@ pub struct Args {
     /// Small pictures and few samples.
     #[arg(long)]
     pub quick: bool,
+    /// Ambient bounces (-ab) of the grids' rtrace and the pictures' rpict (default: 2 and 2,
+    /// --quick 2 and 1; the BSDF method adds one).
+    #[arg(long)]
+    pub ab: Option<u32>,
+    /// Ambient divisions (-ad) of the grids' rtrace and the pictures' rpict (default: 1024
+    /// and 512, --quick 256 and 256).
+    #[arg(long)]
+    pub ad: Option<u32>,
     /// No progress on standard error.
     #[arg(long)]
     pub no_progress: bool,
@@ -49,7 +57,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         _ => anyhow::bail!("give --sky SKY.rad, or --weather FILE --at M/D/H"),
     };
     let variants = run::parse_variants(&model, &a.variant)?;
-    let opts = Options { method, settings: Settings::new(a.quick), variants };
+    let opts = Options { method, settings: Settings::new(a.quick).ambient(a.ab, a.ad), variants };
     let pb = ProgressBar::with_draw_target(None, if a.no_progress { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() });
     pb.set_style(ProgressStyle::with_template("{spinner} {elapsed:>4} {msg}").unwrap());
     pb.enable_steady_tick(Duration::from_millis(200));

@@ -4,8 +4,11 @@
 
 pub mod exec_local;
 pub mod exec_slurm;
+pub mod group;
+pub mod matfile;
 pub mod plan;
 pub mod resume;
+pub mod staged;
 pub mod study;
 
 use std::path::{Path, PathBuf};
@@ -122,6 +125,14 @@ pub fn run_stage(dir: &Path, name: &str, chunk: Option<u32>) -> anyhow::Result<(
     let (w0, c0) = (Instant::now(), cpu_seconds());
     match &s.work {
         Work::Annual(u) => study::run_unit(&plan, u)?,
+        Work::AnnualSkies(w) => staged::run_skies(&plan, w)?,
+        Work::AnnualSensors(w) => staged::run_sensors(&plan, w, chunk)?,
+        Work::AnnualWindow(w) => staged::run_window(&plan, w)?,
+        Work::AnnualTruth(w) => staged::run_truth(&plan, w, chunk)?,
+        Work::AnnualUnit(w) => {
+            let chunks = plan.stages.iter().find(|x| matches!(&x.work, Work::AnnualSensors(g) if g.dir == w.dir)).map_or(1, |x| x.chunks);
+            crate::annual::output::print_metrics(&staged::run_unit(&plan, w, chunks)?);
+        }
         Work::Summary(sw) => study::run_summary(&plan, sw)?,
         Work::Command { program } => run_command(&plan, program, chunk)?,
     }

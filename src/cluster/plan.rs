@@ -59,8 +59,19 @@ pub struct Cost {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Work {
-    /// One (model, weather, CFS variant) year: what `cfsrad annual` does, into `out`.
+    /// One (model, weather, CFS variant) year in one stage: what `cfsrad annual` does, into
+    /// `out` (plans written before the unit was cut into stages).
     Annual(super::study::UnitWork),
+    /// A group's skies and suns (`s.mtx`, `d.mtx`, `suns.mtx`) and octrees.
+    AnnualSkies(super::staged::StageWork),
+    /// A group's sensor runs, one chunk per sensor block (`sensors/K/*.mtx`).
+    AnnualSensors(super::staged::StageWork),
+    /// A group's CFS window: D, its shadowing, three-phase's V and D (`window-W/*.mtx`).
+    AnnualWindow(super::staged::StageWork),
+    /// A variant's check hours' ray-traced truth, one chunk per hour (`truth/UNIT/K.mtx`).
+    AnnualTruth(super::staged::StageWork),
+    /// A variant's T, its year, check hours and outputs, from its group's matrices.
+    AnnualUnit(super::staged::StageWork),
     /// Each unit's annual.json metrics gathered into study.json and study.csv.
     Summary(super::study::SummaryWork),
     /// A program run as is (post-processing); CFSRAD_CHUNK holds the chunk index.

@@ -10,33 +10,6 @@ use serde_json::json;
 use super::plan::{Cost, Plan, Work};
 use crate::annual::{METHODS, Settings};
 
-/// `annual::Settings` as the plan stores it (read back by `stage run`).
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct UnitSettings {
-    pub mf: u32,
-    pub ab: u32,
-    pub v_ab: u32,
-    pub ad: u32,
-    pub d_rays: usize,
-    pub sunny_checks: usize,
-    pub overcast_checks: usize,
-    pub truth_samples: u32,
-    pub truth_ab: u32,
-    pub truth_ad: u32,
-}
-
-impl From<&Settings> for UnitSettings {
-    fn from(s: &Settings) -> Self {
-        UnitSettings { mf: s.mf, ab: s.ab, v_ab: s.v_ab, ad: s.ad, d_rays: s.d_rays, sunny_checks: s.sunny_checks, overcast_checks: s.overcast_checks, truth_samples: s.truth_samples, truth_ab: s.truth_ab, truth_ad: s.truth_ad }
-    }
-}
-
-impl From<&UnitSettings> for Settings {
-    fn from(s: &UnitSettings) -> Self {
-        Settings { mf: s.mf, ab: s.ab, v_ab: s.v_ab, ad: s.ad, d_rays: s.d_rays, sunny_checks: s.sunny_checks, overcast_checks: s.overcast_checks, truth_samples: s.truth_samples, truth_ab: s.truth_ab, truth_ad: s.truth_ad }
-    }
-}
-
 /// One unit: a year of one weather file through one CFS variant.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct UnitWork {
@@ -49,7 +22,8 @@ pub struct UnitWork {
     #[serde(default)]
     pub window: Option<String>,
     pub quick: bool,
-    pub settings: UnitSettings,
+    /// `annual::Settings`, as the unit runs them.
+    pub settings: Settings,
     /// The unit's output folder, relative to the plan's.
     pub out: PathBuf,
 }
@@ -80,6 +54,8 @@ pub struct Spec {
 }
 
 fn stem(p: Option<&Path>, none: &str) -> String {
+    // A model's cfsrad.toml is named by its folder.
+    let p = p.map(|p| if p.file_name().is_some_and(|f| f == "cfsrad.toml") { p.parent().unwrap_or(p) } else { p });
     let s = p.and_then(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| none.into());
     let s: String = s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect();
     if s.is_empty() { none.into() } else { s }
@@ -89,77 +65,99 @@ fn absolute(p: &Path) -> anyhow::Result<PathBuf> {
     p.canonicalize().with_context(|| format!("{}: cannot read it", p.display()))
 }
 
-/// CPU seconds and memory of one unit, from its size: measured on the LESO office here
-/// (docs/cluster.md: a quick unit of 24 h and 40 sensors took 6 s of CPU); the constant
-/// part (matrices, check hours) dominates short years.
-pub fn unit_cost(st: &Settings, sensors: usize, hours: usize, quick: bool) -> Cost {
-    let sensors = sensors as f64;
-    let checks = (st.sunny_checks + st.overcast_checks) as f64;
-    let base = if quick { 10.0 } else { 120.0 } * (st.ad as f64 / 1024.0).max(1.0).sqrt();
-    let cpu_s = base + checks * if quick { 20.0 } else { 200.0 } + 2e-5 * sensors * hours as f64;
-    // The year's matrices: sensors × hours f32 for a dozen products, plus the engine.
-    let mem_mb = 300 + (sensors * hours as f64 * 4.0 * 24.0 / 1e6) as u64;
-    Cost { cpu_s, mem_mb, threads: 1 }
+/// What the plan needs of a model: its sensor count, grid names and CFS window names.
+struct ModelInfo {
+    sensors: usize,
+    grids: Vec<String>,
+    windows: Vec<String>,
 }
 
-/// The model's sensor count and grid names (the LESO office's without one); a model that
-/// does not load fails at its stage, with its own message.
-fn grids_of(model: Option<&Path>) -> (usize, Vec<String>) {
+/// The model's sizes (the LESO office's without one): its stages are laid out from them.
+fn model_info(model: Option<&Path>, xml: Option<&Path>) -> anyhow::Result<ModelInfo> {
     let m = match model {
-        Some(m) => crate::model::Model::load(m),
-        None => crate::model::Model::load(&crate::model::leso::source_dir().join("cfsrad.toml")),
+        Some(m) => crate::model::Model::load(m)?,
+        None => {
+            // The office's layout, written beside a CFS file (loading it reads the file).
+            let t = tempfile::tempdir()?;
+            let xml = match xml {
+                Some(x) => x.to_path_buf(),
+                None => crate::annual::cfs::demo_sample(t.path())?.xml,
+            };
+            crate::model::leso::write(&t.path().join("leso"), &xml)?
+        }
     };
-    m.map(|m| (m.all_sensors().0.len(), m.grids.iter().map(|g| g.name.clone()).collect())).unwrap_or((100, Vec::new()))
+    let windows: Vec<String> = m.cfs_windows().map(|w| w.name.clone()).collect();
+    if windows.is_empty() {
+        anyhow::bail!("{}: the model has no CFS window (a [[window]] with bsdf = \"...\")", m.path.display());
+    }
+    Ok(ModelInfo { sensors: m.all_sensors().0.len(), grids: m.grids.iter().map(|g| g.name.clone()).collect(), windows })
 }
 
 fn hours_of(weather: &Path) -> usize {
     crate::annual::weather::read(weather).map(|w| w.hours.len()).unwrap_or(8760)
 }
 
-/// The plan of a study, written into `dir` (not run).
-pub fn build(spec: &Spec, dir: &Path) -> anyhow::Result<Plan> {
+/// The study's (model, weather, variant) lists, absolute.
+type Axes = (Vec<Option<PathBuf>>, Vec<PathBuf>, Vec<Option<(Option<String>, PathBuf)>>);
+
+fn axes(spec: &Spec) -> anyhow::Result<Axes> {
     if spec.weathers.is_empty() {
         anyhow::bail!("a study needs at least one --weather");
     }
+    let models = if spec.models.is_empty() { vec![None] } else { spec.models.iter().map(|m| absolute(m).map(Some)).collect::<anyhow::Result<_>>()? };
+    let variants = if spec.variants.is_empty() { vec![None] } else { spec.variants.iter().map(|(w, v)| absolute(v).map(|v| Some((w.clone(), v)))).collect::<anyhow::Result<_>>()? };
+    let weathers = spec.weathers.iter().map(|w| absolute(w)).collect::<anyhow::Result<_>>()?;
+    Ok((models, weathers, variants))
+}
+
+/// The plan of a study, written into `dir` (not run): per (model, weather) its shared
+/// stages, per variant its unit stage, and the summary.
+pub fn build(spec: &Spec, dir: &Path) -> anyhow::Result<Plan> {
+    let (models, weathers, variants) = axes(spec)?;
     let mut plan = Plan::new(dir)?;
-    let models: Vec<Option<PathBuf>> = if spec.models.is_empty() { vec![None] } else { spec.models.iter().map(|m| absolute(m).map(Some)).collect::<anyhow::Result<_>>()? };
-    let variants: Vec<Option<(Option<String>, PathBuf)>> = if spec.variants.is_empty() { vec![None] } else { spec.variants.iter().map(|(w, v)| absolute(v).map(|v| Some((w.clone(), v)))).collect::<anyhow::Result<_>>()? };
-    let weathers: Vec<PathBuf> = spec.weathers.iter().map(|w| absolute(w)).collect::<anyhow::Result<_>>()?;
-    let mut units = Vec::new();
+    let mut refs: Vec<UnitRef> = Vec::new();
     for m in &models {
-        let (sensors, grids) = grids_of(m.as_deref());
+        let leso_xml = variants.iter().flatten().map(|v| v.1.as_path()).find(|p| p.is_file());
+        let info = model_info(m.as_deref(), leso_xml)?;
+        let mut ms = stem(m.as_deref(), "leso");
+        if refs.iter().any(|r| r.model == ms) {
+            ms = format!("{ms}{}", refs.len());
+        }
         for w in &weathers {
-            let hours = hours_of(w);
+            let ws = stem(Some(w), "weather");
+            let (mut works, mut group) = (Vec::new(), Vec::<UnitRef>::new());
             for v in &variants {
                 let (window, v) = (v.as_ref().and_then(|x| x.0.clone()), v.as_ref().map(|x| x.1.clone()));
-                let (ms, ws, vs) = (stem(m.as_deref(), "leso"), stem(Some(w), "weather"), stem(v.as_deref(), "demo"));
+                if let (Some(win), Some(_)) = (&window, m)
+                    && !info.windows.contains(win)
+                {
+                    // Not run with the model's own CFS instead: its rows in study.csv
+                    // would read as the variant's.
+                    anyhow::bail!("--variant {win}=...: the model {} has no CFS window '{win}' (its CFS windows: {}); every model of a study needs the windows its variants name", m.as_deref().unwrap_or(Path::new("?")).display(), info.windows.join(", "));
+                }
+                let vs = stem(v.as_deref(), "demo");
                 let mut name = format!("{ms}-{ws}-{vs}");
-                if units.iter().any(|u: &UnitRef| u.name == name) {
-                    name = format!("{name}-{}", units.len());
+                if refs.iter().chain(&group).any(|u| u.name == format!("unit-{name}")) {
+                    name = format!("{name}-{}", refs.len() + group.len());
                 }
                 let out = PathBuf::from("units").join(&name);
-                let work = UnitWork { model: m.clone(), weather: w.clone(), xml: v.clone(), window, quick: spec.quick, settings: (&spec.settings).into(), out: out.clone() };
-                let inputs: Vec<PathBuf> = [m.clone(), Some(w.clone()), v.clone()].into_iter().flatten().filter(|p| p.is_file()).collect();
-                let mut outputs = vec![out.join("annual.json")];
-                for k in METHODS {
-                    outputs.extend(grids.iter().map(|g| out.join(k).join(format!("{g}.csv"))));
-                }
-                let stage = format!("unit-{name}");
-                plan.push(&stage, Work::Annual(work.clone()), inputs, outputs, vec![], unit_cost(&spec.settings, sensors, hours, spec.quick));
-                plan.stages.last_mut().unwrap().equivalent = Some(equivalent(&work, &plan.dir));
-                units.push(UnitRef { name: stage, model: ms, weather: ws, variant: vs, out });
+                works.push(UnitWork { model: m.clone(), weather: w.clone(), xml: v, window, quick: spec.quick, settings: spec.settings.clone(), out: out.clone() });
+                group.push(UnitRef { name: format!("unit-{name}"), model: ms.clone(), weather: ws.clone(), variant: vs, out });
             }
+            let g = super::group::Group { name: format!("{ms}-{ws}"), grids: info.grids.clone(), windows: info.windows.clone(), sensors: info.sensors, hours: hours_of(w) };
+            super::group::push(&mut plan, &g, &works, &group)?;
+            refs.extend(group);
         }
     }
-    let inputs = units.iter().map(|u| u.out.join("annual.json")).collect();
-    let after = units.iter().map(|u| u.name.clone()).collect();
-    plan.push("summary", Work::Summary(SummaryWork { units }), inputs, vec!["study.json".into(), "study.csv".into()], after, Cost { cpu_s: 1.0, mem_mb: 100, threads: 1 });
+    let inputs = refs.iter().map(|u| u.out.join("annual.json")).collect();
+    let after = refs.iter().map(|u| u.name.clone()).collect();
+    plan.push("summary", Work::Summary(SummaryWork { units: refs }), inputs, vec!["study.json".into(), "study.csv".into()], after, Cost { cpu_s: 1.0, mem_mb: 100, threads: 1 });
     plan.write()?;
     Ok(plan)
 }
 
 /// The `cfsrad annual` line doing a unit's work alone.
-fn equivalent(u: &UnitWork, dir: &Path) -> String {
+pub(crate) fn equivalent(u: &UnitWork, dir: &Path) -> String {
     let s = &u.settings;
     let mut c = format!("cfsrad annual --weather {}", u.weather.display());
     if let Some(m) = &u.model {
@@ -177,20 +175,11 @@ fn equivalent(u: &UnitWork, dir: &Path) -> String {
     c
 }
 
-/// A unit's year, as `cfsrad annual` runs it.
+/// A unit's year in one stage, as `cfsrad annual` runs it (kind `annual`: plans written
+/// before the unit was cut into stages).
 pub fn run_unit(plan: &Plan, u: &UnitWork) -> anyhow::Result<()> {
-    let out = plan.path(&u.out);
-    // A model's variant names its window; the LESO office's replaces its one CFS.
-    let (xml, variants) = match (&u.xml, &u.window) {
-        (Some(x), Some(w)) => (None, vec![(w.clone(), vec![x.clone()])]),
-        (x, _) => (x.clone(), vec![]),
-    };
-    let opts = crate::annual::Options { weather: u.weather.clone(), model: u.model.clone(), xml, variants, quick: u.quick, out, bench: false, settings: Some((&u.settings).into()) };
-    let v = crate::annual::run(&opts)?;
-    for m in METHODS {
-        let r = &v["methods"][m];
-        eprintln!("{m:>12}: DA {:.1} %  sDA {:.1} %  UDI {:.1} %  ASE {:.1} %", r["DA_mean"].as_f64().unwrap_or(0.0), r["sDA"].as_f64().unwrap_or(0.0), r["UDI_mean"].as_f64().unwrap_or(0.0), r["ASE"].as_f64().unwrap_or(0.0));
-    }
+    let v = crate::annual::run(&super::staged::options(u, plan.path(&u.out)))?;
+    crate::annual::output::print_metrics(&v);
     Ok(())
 }
 

@@ -45,15 +45,8 @@ pub fn sky(month: u32, day: u32) -> Gensky {
 /// The sun's luminous flux (lm) falling on the upper window from outside, from gensky's own
 /// `solar` light and `sun` source: 179·L·Ω·cos(incidence)·area.
 pub fn sun_on_upper_window(sky_text: &str) -> Option<f64> {
-    let t: Vec<&str> = sky_text.split_whitespace().collect();
-    let num = |i: usize| t.get(i).and_then(|s| s.parse::<f64>().ok());
-    let l = (1..t.len()).find(|&i| t[i] == "solar" && t[i - 1] == "light")?;
-    let rgb = [num(l + 4)?, num(l + 5)?, num(l + 6)?];
-    let s = (1..t.len()).find(|&i| t[i] == "source" && t[i - 1] == "solar")?;
-    let dir = [num(s + 5)?, num(s + 6)?, num(s + 7)?];
-    let angle = num(s + 8)?;
-    let norm = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
-    let omega = 2.0 * std::f64::consts::PI * (1.0 - (angle / 2.0).to_radians().cos());
+    let sun = crate::radiance::gensky::solar_source(sky_text)?;
+    let (rgb, dir, norm, omega) = (sun.rgb, sun.dir, sun.norm(), sun.solid_angle());
     let w = upper_window(Pane::Open);
     let cos_i = (-dir[1] / norm).max(0.0);
     Some(picture::luminance64(rgb) * omega * cos_i * (w.x1 - w.x0) * (w.z1 - w.z0))

@@ -15,7 +15,6 @@ use crate::radiance::rtrace::{Ray, Rtrace};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
-use std::process::Stdio;
 
 /// The last value the user gave to an rtrace option, or upstream rtrace's default.
 fn user_value(args: &MkillumArgs, opt: &str, default: &str) -> String {
@@ -88,37 +87,13 @@ pub fn rcontrib(
     rays: &[(V3, V3)],
     per_ray: usize,
 ) -> Result<Vec<Vec<f64>>, Error> {
-    let mut c = upstream::command(engine, "rcontrib");
-    // A scene's `!command`s (an octree made without -f) run engine programs by name.
-    c.env("PATH", engine.search_path());
+    let mut all = Vec::new();
     if args.nproc > 1 {
-        c.args(["-n".to_string(), args.nproc.to_string()]);
+        all.extend(["-n".to_string(), args.nproc.to_string()]);
     }
-    c.args(opts).arg(&args.octree);
-    c.stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let child = c
-        .spawn()
-        .map_err(|e| Error::Upstream(format!("cannot start rcontrib: {e}")))?;
-    let _guard = crate::interrupt::ChildGuard::new(child.id());
-    let mut input = String::new();
-    for (o, d) in rays {
-        input.push_str(&format!(
-            "{} {} {} {} {} {}\n",
-            o[0], o[1], o[2], d[0], d[1], d[2]
-        ));
-    }
-    let out = crate::radiance::feed_and_wait(child, input.into_bytes())
-        .map_err(|e| Error::Upstream(e.to_string()))?;
-    if !out.status.success() {
-        return Err(Error::Upstream(format!(
-            "rcontrib failed: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        )));
-    }
+    all.extend_from_slice(opts);
+    let out = run_rays(engine, args, "rcontrib", &all, rays)?;
     let vals: Vec<f64> = out
-        .stdout
         .chunks_exact(4)
         .map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]) as f64)
         .collect();
@@ -130,6 +105,36 @@ pub fn rcontrib(
         )));
     }
     Ok(vals.chunks(per_ray).map(|c| c.to_vec()).collect())
+}
+
+/// Runs an engine program (`opts`, then the octree) on rays (origin, direction), one a line
+/// on its input, and returns what it printed.
+fn run_rays(
+    engine: &Engine,
+    args: &MkillumArgs,
+    program: &str,
+    opts: &[String],
+    rays: &[(V3, V3)],
+) -> Result<Vec<u8>, Error> {
+    let mut c = upstream::command(engine, program);
+    // A scene's `!command`s (an octree made without -f) run engine programs by name.
+    c.env("PATH", engine.search_path());
+    c.args(opts).arg(&args.octree);
+    let mut input = String::new();
+    for (o, d) in rays {
+        input.push_str(&format!(
+            "{} {} {} {} {} {}\n",
+            o[0], o[1], o[2], d[0], d[1], d[2]
+        ));
+    }
+    let out = upstream::pipe(c, program, input.into_bytes())?;
+    if !out.status.success() {
+        return Err(Error::Upstream(format!(
+            "{program} failed: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        )));
+    }
+    Ok(out.stdout)
 }
 
 /// The rcontrib options every run shares: irradiance, direct only, contributions.
@@ -175,6 +180,21 @@ pub fn attribute(
 /// Rays aimed at each point of a source's bounding sphere, per surface point.
 const AIMED_RAYS: usize = 64;
 
+/// One aimed ray and what its light counts for.
+struct Aim {
+    /// Origin (a surface point) and direction.
+    ray: (V3, V3),
+    /// Index of the source aimed at.
+    source: usize,
+    /// Incident patch the ray arrives in.
+    patch: usize,
+    /// Its weight: cosine at the surface × solid angle per ray, averaged over the points.
+    weight: f64,
+    /// Distance from the point to the centre of the source's bounding sphere, and its radius.
+    dist: f64,
+    radius: f64,
+}
+
 /// Light of sources upstream does not sample, through the surface per incident patch (RGB,
 /// averaged over the points), and each source's total brightness: rays from every point
 /// aimed into the cone of the source's bounding sphere, traced by rtrace with sources
@@ -188,13 +208,38 @@ pub fn aimed(
     cols: &Basis,
     rng: &mut ChaCha8Rng,
 ) -> Result<(Vec<[f64; 3]>, Vec<f64>), Error> {
-    let out_dir = scale(frame.z, -1.0);
-    let ninc = cols.len();
-    let mut e = vec![[0.0; 3]; ninc];
+    let aims = aim_rays(sources, pts, frame, cols, rng)?;
+    let mut e = vec![[0.0; 3]; cols.len()];
     let mut totals = vec![0.0; sources.len()];
-    // (source, patch, weight) per ray.
-    let mut rays = Vec::new();
-    let mut meta = Vec::new();
+    if aims.is_empty() {
+        return Ok((e, totals));
+    }
+    let rays: Vec<(V3, V3)> = aims.iter().map(|a| a.ray).collect();
+    let lines = trace_visible(engine, args, &rays)?;
+    for (l, a) in lines.iter().zip(&aims) {
+        let Some(v) = hit_on_source(l, sources[a.source], a) else {
+            continue;
+        };
+        for c in 0..3 {
+            e[a.patch][c] += v[c] * a.weight;
+        }
+        totals[a.source] += super::output::bright(v) * a.weight;
+    }
+    Ok((e, totals))
+}
+
+/// The rays from every point into every source's cone that arrive through the surface
+/// (from outside, in a patch of `cols`), each with what it counts for.
+fn aim_rays(
+    sources: &[&Source],
+    pts: &[V3],
+    frame: &Frame,
+    cols: &Basis,
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<Aim>, Error> {
+    let out_dir = scale(frame.z, -1.0);
+    let n = (AIMED_RAYS as f64).sqrt().round() as usize;
+    let mut aims = Vec::new();
     for (k, s) in sources.iter().enumerate() {
         let (c, r) = s.bound.expect("aimed sources have a bound");
         for p in pts {
@@ -209,76 +254,68 @@ pub fn aimed(
                     ),
                 });
             }
-            let w = scale(to, 1.0 / d);
             let cos_a = (1.0 - (r / d).powi(2)).max(0.0).sqrt();
             let omega = 2.0 * std::f64::consts::PI * (1.0 - cos_a);
-            let (u, v) = perpendiculars(w);
-            let n = (AIMED_RAYS as f64).sqrt().round() as usize;
-            for i in 0..n {
-                for j in 0..n {
-                    // Uniform in solid angle over the cone, stratified.
-                    let ct = 1.0 - (i as f64 + rng.r#gen::<f64>()) / n as f64 * (1.0 - cos_a);
-                    let st = (1.0 - ct * ct).max(0.0).sqrt();
-                    let ph =
-                        2.0 * std::f64::consts::PI * (j as f64 + rng.r#gen::<f64>()) / n as f64;
-                    let dir = [
-                        w[0] * ct + st * (ph.cos() * u[0] + ph.sin() * v[0]),
-                        w[1] * ct + st * (ph.cos() * u[1] + ph.sin() * v[1]),
-                        w[2] * ct + st * (ph.cos() * u[2] + ph.sin() * v[2]),
-                    ];
-                    let cos_w = dot(dir, out_dir);
-                    if cos_w <= 0.0 {
-                        continue;
-                    }
-                    let Some(patch) = cols.patch_of(frame.to_local(scale(dir, -1.0))) else {
-                        continue;
-                    };
-                    rays.push(Ray::new(*p, dir));
-                    meta.push((
-                        k,
-                        patch,
-                        cos_w * omega / (n * n) as f64 / pts.len() as f64,
-                        d,
-                        r,
-                    ));
+            for dir in cone_directions(scale(to, 1.0 / d), cos_a, n, rng) {
+                let cos_w = dot(dir, out_dir);
+                if cos_w <= 0.0 {
+                    continue;
                 }
+                let Some(patch) = cols.patch_of(frame.to_local(scale(dir, -1.0))) else {
+                    continue;
+                };
+                aims.push(Aim {
+                    ray: (*p, dir),
+                    source: k,
+                    patch,
+                    weight: cos_w * omega / (n * n) as f64 / pts.len() as f64,
+                    dist: d,
+                    radius: r,
+                });
             }
         }
     }
-    if rays.is_empty() {
-        return Ok((e, totals));
+    Ok(aims)
+}
+
+/// n × n directions uniform in solid angle over the cone of axis `w` and half-angle
+/// cos⁻¹ `cos_a`, stratified (two draws of `rng` per direction, in this order).
+fn cone_directions(w: V3, cos_a: f64, n: usize, rng: &mut ChaCha8Rng) -> Vec<V3> {
+    let (u, v) = perpendiculars(w);
+    let mut dirs = Vec::with_capacity(n * n);
+    for i in 0..n {
+        for j in 0..n {
+            let ct = 1.0 - (i as f64 + rng.r#gen::<f64>()) / n as f64 * (1.0 - cos_a);
+            let st = (1.0 - ct * ct).max(0.0).sqrt();
+            let ph = 2.0 * std::f64::consts::PI * (j as f64 + rng.r#gen::<f64>()) / n as f64;
+            dirs.push([
+                w[0] * ct + st * (ph.cos() * u[0] + ph.sin() * v[0]),
+                w[1] * ct + st * (ph.cos() * u[1] + ph.sin() * v[1]),
+                w[2] * ct + st * (ph.cos() * u[2] + ph.sin() * v[2]),
+            ]);
+        }
     }
-    let mut c = upstream::command(engine, "rtrace");
-    c.env("PATH", engine.search_path());
-    c.args(&args.rtrace_opts)
-        .args([
-            "-h", "-ab", "0", "-av", "0", "0", "0", "-aw", "0", "-dv+", "-osmvL",
-        ])
-        .arg(&args.octree);
-    c.stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let child = c
-        .spawn()
-        .map_err(|e| Error::Upstream(format!("cannot start rtrace: {e}")))?;
-    let _guard = crate::interrupt::ChildGuard::new(child.id());
-    let mut input = String::new();
-    for r in &rays {
-        input.push_str(&format!(
-            "{} {} {} {} {} {}\n",
-            r.org[0], r.org[1], r.org[2], r.dir[0], r.dir[1], r.dir[2]
-        ));
-    }
-    let out = crate::radiance::feed_and_wait(child, input.into_bytes())
-        .map_err(|e| Error::Upstream(e.to_string()))?;
-    if !out.status.success() {
-        return Err(Error::Upstream(format!(
-            "rtrace failed: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        )));
-    }
-    let text = String::from_utf8_lossy(&out.stdout);
-    let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+    dirs
+}
+
+/// rtrace's line per ray with sources visible: surface name, modifier, value, distance
+/// (`-osmvL`).
+fn trace_visible(
+    engine: &Engine,
+    args: &MkillumArgs,
+    rays: &[(V3, V3)],
+) -> Result<Vec<String>, Error> {
+    let mut opts = args.rtrace_opts.clone();
+    opts.extend(
+        ["-h", "-ab", "0", "-av", "0", "0", "0", "-aw", "0", "-dv+", "-osmvL"].map(String::from),
+    );
+    let out = run_rays(engine, args, "rtrace", &opts, rays)?;
+    let text = String::from_utf8_lossy(&out);
+    let lines: Vec<String> = text
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(String::from)
+        .collect();
     if lines.len() != rays.len() {
         return Err(Error::Upstream(format!(
             "rtrace returned {} lines for {} rays",
@@ -286,36 +323,33 @@ pub fn aimed(
             rays.len()
         )));
     }
-    for (l, (k, patch, w, d, r)) in lines.iter().zip(&meta) {
-        let f: Vec<&str> = l
-            .split('\t')
-            .map(str::trim)
-            .filter(|s| !s.is_empty())
-            .collect();
-        let s = sources[*k];
-        // A mesh's faces are named by upstream (M-Tri), not after the mesh.
-        if f.len() < 6 || (s.shape != "mesh" && f[0] != s.name) || f[1] != s.modifier {
-            continue;
-        }
-        let num = |x: &str| x.parse::<f64>().unwrap_or(0.0);
-        let dist = num(f[5]);
-        // The source's own copy (not another instance of it), inside its glow radius.
-        if dist > d + r + 1e-6 || dist < d - r - 1e-6 {
-            continue;
-        }
-        if let Some(g) = s.glow_radius
-            && g > 0.0
-            && dist > g
-        {
-            continue;
-        }
-        let v = [num(f[2]), num(f[3]), num(f[4])];
-        for c in 0..3 {
-            e[*patch][c] += v[c] * w;
-        }
-        totals[*k] += super::output::bright(v) * w;
+    Ok(lines)
+}
+
+/// The value an aimed ray brought back, when it ended on the source's own copy (not another
+/// instance of it) inside its glow radius; None for anything else it hit.
+fn hit_on_source(line: &str, s: &Source, a: &Aim) -> Option<[f64; 3]> {
+    let f: Vec<&str> = line
+        .split('\t')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
+    // A mesh's faces are named by upstream (M-Tri), not after the mesh.
+    if f.len() < 6 || (s.shape != "mesh" && f[0] != s.name) || f[1] != s.modifier {
+        return None;
     }
-    Ok((e, totals))
+    let num = |x: &str| x.parse::<f64>().unwrap_or(0.0);
+    let dist = num(f[5]);
+    if dist > a.dist + a.radius + 1e-6 || dist < a.dist - a.radius - 1e-6 {
+        return None;
+    }
+    if let Some(g) = s.glow_radius
+        && g > 0.0
+        && dist > g
+    {
+        return None;
+    }
+    Some([num(f[2]), num(f[3]), num(f[4])])
 }
 
 fn perpendiculars(w: V3) -> (V3, V3) {

@@ -29,9 +29,17 @@ const GRID: u32 = 1024;
 /// Largest number of sub-samples per edge of a partition.
 pub const MAX_SUB: u32 = 8;
 
-/// A parallelogram's corner and edges (v0, v1 − v0, v3 − v0), as the renderer sets up a
-/// four-vertex source; None for anything else.
-pub fn parallelogram(rargs: &[f64]) -> Option<(V3, V3, V3)> {
+/// A parallelogram source as the renderer sets up a four-vertex one: corner v0, edges
+/// u = v1 − v0 and w = v3 − v0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Parallelogram {
+    pub corner: V3,
+    pub u: V3,
+    pub w: V3,
+}
+
+/// The polygon as a [`Parallelogram`]; None for anything else.
+pub fn parallelogram(rargs: &[f64]) -> Option<Parallelogram> {
     if rargs.len() != 12 {
         return None;
     }
@@ -47,7 +55,7 @@ pub fn parallelogram(rargs: &[f64]) -> Option<(V3, V3, V3)> {
     if area.is_nan() || area <= 0.0 || dot(miss, miss).sqrt() > 1e-9 * size.max(1.0) {
         return None;
     }
-    Some((v[0], u, w))
+    Some(Parallelogram { corner: v[0], u, w })
 }
 
 /// The angular step the sub-samples aim at (radians): a quarter of the narrowest band of the
@@ -81,44 +89,52 @@ fn vec3(s: &mut String, name: &str, v: V3) {
 
 /// The function file: basis lookup, the data as lookup trees (one per channel), the
 /// polygon's constants and the partition mean.
-pub fn cal_file(
-    rows: &Basis,
-    frame: &Frame,
-    channels: &[Vec<f64>],
-    corner: V3,
-    u: V3,
-    v: V3,
-    step: f64,
-) -> String {
+pub fn cal_file(rows: &Basis, frame: &Frame, channels: &[Vec<f64>], pg: &Parallelogram, step: f64) -> String {
     let mut s = String::new();
     s.push_str("{ cfsrad mkillum cell-mean output (docs/mkillum-output.md). Generated; the\n");
     s.push_str("  relative radiance of each outgoing patch is in cm_v0 .. cm_v2. }\n");
     // The basis functions; their cf_out (A1..A9) is not used here.
     s.push_str(&cal_text(rows));
+    data_functions(&mut s, channels);
+    constants(&mut s, frame, pg, step);
+    s.push_str(PARTITION_MEAN);
+    s
+}
+
+/// cm_v0 .. (one lookup tree per channel) and cm_val(c, p), the value of channel c at patch p.
+fn data_functions(s: &mut String, channels: &[Vec<f64>]) {
     for (c, vals) in channels.iter().enumerate() {
         let _ = write!(s, "cm_v{c}(i) = ");
-        tree(vals, 0, vals.len() - 1, &mut s);
+        tree(vals, 0, vals.len() - 1, s);
         s.push_str(";\n");
     }
     let sel: Vec<String> = (0..channels.len()).map(|c| format!("cm_v{c}(p)")).collect();
     let _ = writeln!(s, "cm_val(c, p) = select(c + 1, {});", sel.join(", "));
+}
+
+/// The polygon's and the frame's constants, and the sub-sampling's step and limits.
+fn constants(s: &mut String, frame: &Frame, pg: &Parallelogram, step: f64) {
+    let (u, v) = (pg.u, pg.w);
     // Dual axes: s_u = (q - corner)·du, s_v = (q - corner)·dv.
     let (uu, uv, vv) = (dot(u, u), dot(u, v), dot(v, v));
     let det = uu * vv - uv * uv;
     let du = [(vv * u[0] - uv * v[0]) / det, (vv * u[1] - uv * v[1]) / det, (vv * u[2] - uv * v[2]) / det];
     let dv = [(uu * v[0] - uv * u[0]) / det, (uu * v[1] - uv * u[1]) / det, (uu * v[2] - uv * u[2]) / det];
-    vec3(&mut s, "cm_o", corner);
-    vec3(&mut s, "cm_u", u);
-    vec3(&mut s, "cm_w", v);
-    vec3(&mut s, "cm_du", du);
-    vec3(&mut s, "cm_dv", dv);
-    vec3(&mut s, "cm_fx", frame.x);
-    vec3(&mut s, "cm_fy", frame.y);
-    vec3(&mut s, "cm_n", frame.z);
+    vec3(s, "cm_o", pg.corner);
+    vec3(s, "cm_u", u);
+    vec3(s, "cm_w", v);
+    vec3(s, "cm_du", du);
+    vec3(s, "cm_dv", dv);
+    vec3(s, "cm_fx", frame.x);
+    vec3(s, "cm_fy", frame.y);
+    vec3(s, "cm_n", frame.z);
     let _ = writeln!(s, "cm_lu = {:.12e}; cm_lw = {:.12e};", uu.sqrt(), vv.sqrt());
     let _ = writeln!(s, "cm_step = {step:.9e}; cm_kmax = {MAX_SUB}; cm_grid = {GRID};");
-    s.push_str(
-        "cm_abs(x) = if(x, x, -x);
+}
+
+/// The partition mean over the constants and data above: which partition a sample is the
+/// centre of, its sub-samples, and the distribution functions cm_f0 .. cm_f2.
+const PARTITION_MEAN: &str = "cm_abs(x) = if(x, x, -x);
 cm_min(a, b) = if(a - b, b, a);
 cm_max(a, b) = if(a - b, a, b);
 { where the ray hit, in edge fractions, and where it started }
@@ -160,15 +176,12 @@ cm_idx = cf_patch(-(Dx*cm_fxx + Dy*cm_fxy + Dz*cm_fxz), -(Dx*cm_fyx + Dy*cm_fyy 
 cm_f0(v) = if(cm_fine, cm_mean(0, v), v);
 cm_f1(v) = if(cm_fine, cm_mean(1, v), v);
 cm_f2(v) = if(cm_fine, cm_mean(2, v), v);
-",
-    );
-    s
-}
+";
 
 /// The cell-mean emitter for a parallelogram; None when the surface is not one (the caller
 /// then writes the plain output) or is below `b=`.
 pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
-    let (corner, u, v) = parallelogram(&e.prim.rargs)?;
+    let pg = parallelogram(&e.prim.rargs)?;
     let st = e.settings;
     let avg = average(e.radiance, e.rows);
     let m = &st.material;
@@ -189,7 +202,7 @@ pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
     let step = target_step(e.rows);
     let cal_name = namer.next_ext(st, dir, false, "cal").remove(0);
     let data = namer.next(st, dir, channels.len() == 3);
-    let mut files = vec![(cal_name.clone(), cal_file(e.rows, &e.frame, &channels, corner, u, v, step))];
+    let mut files = vec![(cal_name.clone(), cal_file(e.rows, &e.frame, &channels, &pg, step))];
     for (name, vals) in data.iter().zip(&channels) {
         files.push((name.clone(), data_text(vals)));
     }
@@ -215,8 +228,8 @@ mod tests {
     #[test]
     fn parallelograms_only() {
         let win = [0.0, 0.0, 2.0, 1.0, 0.0, 2.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0];
-        let (c, u, v) = parallelogram(&win).unwrap();
-        assert_eq!((c, u, v), ([0.0, 0.0, 2.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]));
+        let pg = parallelogram(&win).unwrap();
+        assert_eq!((pg.corner, pg.u, pg.w), ([0.0, 0.0, 2.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]));
         let mut trapezoid = win;
         trapezoid[6] = 0.8;
         assert!(parallelogram(&trapezoid).is_none());

@@ -35,6 +35,20 @@ pub fn command(engine: &Engine, program: &str) -> Command {
     c
 }
 
+/// Runs a prepared engine command with `input` on its standard input and what it prints
+/// captured (ended with us on Ctrl-C); the caller judges its exit status.
+pub fn pipe(mut c: Command, program: &str, input: Vec<u8>) -> Result<std::process::Output, Error> {
+    c.stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let child = c
+        .spawn()
+        .map_err(|e| Error::Upstream(format!("cannot start {program}: {e}")))?;
+    let _guard = crate::interrupt::ChildGuard::new(child.id());
+    crate::radiance::feed_and_wait(child, input)
+        .map_err(|e| Error::Upstream(e.to_string()))
+}
+
 /// Runs upstream mkillum with the given arguments; `stdin` None inherits ours.
 pub fn run_whole(engine: &Engine, argv: &[String], stdin: Option<&[u8]>) -> Result<i32, Error> {
     let mut c = command(engine, "mkillum");
@@ -107,15 +121,7 @@ pub fn delegate(
         c.args(["-n".to_string(), args.nproc.to_string()]);
     }
     c.args(&args.rtrace_opts).arg(&args.octree);
-    c.stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let child = c
-        .spawn()
-        .map_err(|e| Error::Upstream(format!("cannot start mkillum: {e}")))?;
-    let _guard = crate::interrupt::ChildGuard::new(child.id());
-    let out = crate::radiance::feed_and_wait(child, input.into_bytes())
-        .map_err(|e| Error::Upstream(e.to_string()))?;
+    let out = pipe(c, "mkillum", input.into_bytes())?;
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     if !out.status.success() {
         return Err(Error::Upstream(format!(

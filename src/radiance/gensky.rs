@@ -132,6 +132,40 @@ pub fn parse_sky(text: String) -> Sky {
     Sky { text, sun_altitude: alt, sun_azimuth: azi, sun_direction: dir }
 }
 
+/// The `solar` light and its `sun` source in a gensky or gendaylit text, as written there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolarSource {
+    /// The light's radiance (RGB, W/sr/m²).
+    pub rgb: [f64; 3],
+    /// The source's direction toward the sun (not normalised).
+    pub dir: [f64; 3],
+    /// Its angular diameter (degrees).
+    pub angle: f64,
+}
+
+impl SolarSource {
+    /// The sun disk's solid angle (sr).
+    pub fn solid_angle(&self) -> f64 {
+        2.0 * std::f64::consts::PI * (1.0 - (self.angle / 2.0).to_radians().cos())
+    }
+    /// The length of `dir`.
+    pub fn norm(&self) -> f64 {
+        let d = self.dir;
+        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+    }
+}
+
+/// The sky text's `void light solar` and `solar source sun` (None when it has no sun).
+pub fn solar_source(text: &str) -> Option<SolarSource> {
+    let t: Vec<&str> = text.split_whitespace().collect();
+    let num = |i: usize| t.get(i).and_then(|s| s.parse::<f64>().ok());
+    let l = (1..t.len()).find(|&i| t[i] == "solar" && t[i - 1] == "light")?;
+    let rgb = [num(l + 4)?, num(l + 5)?, num(l + 6)?];
+    let s = (1..t.len()).find(|&i| t[i] == "source" && t[i - 1] == "solar")?;
+    let dir = [num(s + 5)?, num(s + 6)?, num(s + 7)?];
+    Some(SolarSource { rgb, dir, angle: num(s + 8)? })
+}
+
 /// gendaylit with measured irradiances (Perez all-weather sky).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gendaylit {
@@ -159,5 +193,21 @@ impl Gendaylit {
     pub fn run(&self, engine: &Engine) -> Result<Sky, Error> {
         let o = Run::new(engine, "gendaylit").args(self.args()).output(None)?;
         Ok(parse_sky(String::from_utf8_lossy(&o.stdout).into_owned()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_solar_source_as_written() {
+        let text = "# gensky\nvoid light solar\n0\n0\n3 1 2 3\n\nsolar source sun\n0\n0\n4 0 0 2 0.533\n";
+        let s = solar_source(text).unwrap();
+        assert_eq!((s.rgb, s.dir, s.angle, s.norm()), ([1.0, 2.0, 3.0], [0.0, 0.0, 2.0], 0.533, 2.0));
+        // A disk of 0.533°: π (0.2665°)² to within its curvature.
+        let disk = std::f64::consts::PI * 0.2665f64.to_radians().powi(2);
+        assert!((s.solid_angle() / disk - 1.0).abs() < 1e-5, "{}", s.solid_angle());
+        assert!(solar_source("void light solar 0 0 3 1 2 3\n").is_none());
     }
 }

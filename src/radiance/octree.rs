@@ -172,6 +172,33 @@ pub struct Mesh {
 }
 
 /// The magic number of a mesh is this plus the size of an object index.
+/// What an octree and a mesh file begin with alike.
+struct Start {
+    header: Vec<String>,
+    /// Bytes per object index (from the magic number).
+    object_size: usize,
+    cube_origin: [f64; 3],
+    cube_size: f64,
+}
+
+/// The header of `format`, the magic number (`magic_base` + the object size), the cube.
+fn read_start(c: &mut Cursor, format: &str, magic_base: i64, kind: &str) -> Result<Start, Error> {
+    let header = read_header(c, format)?;
+    let magic = c.int(2)?;
+    let object_size = magic - magic_base;
+    if !(1..=8).contains(&object_size) {
+        return Err(c.err(format!(
+            "magic number {magic} is no {kind} format this reader knows"
+        )));
+    }
+    let mut cube_origin = [0.0; 3];
+    for v in &mut cube_origin {
+        *v = c.number("cube origin")?;
+    }
+    let cube_size = c.number("cube size")?;
+    Ok(Start { header, object_size: object_size as usize, cube_origin, cube_size })
+}
+
 const MESH_MAGIC_BASE: i64 = 4 * 8 + 287;
 
 pub fn read_mesh(path: &Path) -> Result<Mesh, Error> {
@@ -184,20 +211,8 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, Error> {
         pos: 0,
         path,
     };
-    let header = read_header(&mut c, "Radiance_tmesh")?;
-    let magic = c.int(2)?;
-    let object_size = magic - MESH_MAGIC_BASE;
-    if !(1..=8).contains(&object_size) {
-        return Err(c.err(format!(
-            "magic number {magic} is no mesh format this reader knows"
-        )));
-    }
-    let object_size = object_size as usize;
-    let mut cube_origin = [0.0; 3];
-    for v in &mut cube_origin {
-        *v = c.number("cube origin")?;
-    }
-    let cube_size = c.number("cube size")?;
+    let Start { header, object_size, cube_origin, cube_size } =
+        read_start(&mut c, "Radiance_tmesh", MESH_MAGIC_BASE, "mesh")?;
     for _ in 0..4 {
         c.real()?; // (u, v) limits
     }
@@ -213,20 +228,8 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, Error> {
 
 pub fn parse(b: &[u8], path: &Path) -> Result<Octree, Error> {
     let mut c = Cursor { b, pos: 0, path };
-    let header = read_header(&mut c, "Radiance_octree")?;
-    let magic = c.int(2)?;
-    let object_size = magic - MAGIC_BASE;
-    if !(1..=8).contains(&object_size) {
-        return Err(c.err(format!(
-            "magic number {magic} is no octree format this reader knows"
-        )));
-    }
-    let object_size = object_size as usize;
-    let mut cube_origin = [0.0; 3];
-    for v in &mut cube_origin {
-        *v = c.number("cube origin")?;
-    }
-    let cube_size = c.number("cube size")?;
+    let Start { header, object_size, cube_origin, cube_size } =
+        read_start(&mut c, "Radiance_octree", MAGIC_BASE, "octree")?;
     let mut files = Vec::new();
     loop {
         let f = c.string()?;

@@ -76,6 +76,16 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// Your `-ab` / `-ad` for the grids' rtrace and the pictures' rpict (`cfsrad run --ab
+    /// --ad`, the Python package's `Model.run(ab=, ad=)`); None keeps the setting's own.
+    pub fn ambient(mut self, ab: Option<u32>, ad: Option<u32>) -> Settings {
+        for o in [&mut self.grid, &mut self.render] {
+            o.ab = ab.or(o.ab);
+            o.ad = ad.or(o.ad);
+        }
+        self
+    }
+
     /// The settings `cfsrad run` and the demo use (`quick`: small pictures, few samples).
     pub fn new(quick: bool) -> Settings {
         let amb = |ab, ad, as_, aa, ar| RenderOptions { ab: Some(ab), ad: Some(ad), as_: Some(as_), aa: Some(aa), ar: Some(ar), lw: Some(1e-4), ..Default::default() };

@@ -104,8 +104,9 @@ pub fn moment_to(engine: &Engine, model: &mut Model, sky: &MomentSky, opts: &Opt
     Ok((m, results))
 }
 
-/// Puts `new` where `out` is, moving an existing `out` aside first and removing it after.
-fn replace_dir(new: PathBuf, out: &Path) -> anyhow::Result<()> {
+/// Puts `new` where `out` is, moving an existing `out` aside first and removing it after
+/// (also the Python package's `Model.annual`, which writes its year the same way).
+pub fn replace_dir(new: PathBuf, out: &Path) -> anyhow::Result<()> {
     let fail = |e: std::io::Error, what: &str| {
         let _ = std::fs::remove_dir_all(&new);
         anyhow::anyhow!("{what} {}: {e}", out.display())
