@@ -226,8 +226,12 @@ fn the_output_reflects_as_the_exact_one_bounce_answer_and_the_bsdf_material() {
 
 /// Radiance seen along a ray (rtrace without -I), brightness.
 fn radiance(dir: &Path, oct: &Path, org: [f64; 3], dirn: [f64; 3]) -> f64 {
+    radiance_with(dir, oct, org, dirn, &["-ab", "0"])
+}
+
+fn radiance_with(dir: &Path, oct: &Path, org: [f64; 3], dirn: [f64; 3], opts: &[&str]) -> f64 {
     let mut c = cm::engine().command("rtrace");
-    c.args(["-h", "-ov", "-u-", "-ab", "0"]).arg(oct).current_dir(dir).env("RAYPATH", cm::raypath());
+    c.args(["-h", "-ov", "-u-"]).args(opts).arg(oct).current_dir(dir).env("RAYPATH", cm::raypath());
     c.stdin(std::process::Stdio::piped()).stdout(std::process::Stdio::piped());
     let mut child = c.spawn().unwrap();
     use std::io::Write;
@@ -424,16 +428,30 @@ wall polygon f_e 0 0 12  3.8 0 0.9  4 0 0.9  4 0 2.6  3.8 0 2.6
 const UPPER: &str = "polygon upper 0 0 12  0.2 0 2.0  0.2 0 2.6  3.8 0 2.6  3.8 0 2.0\n";
 const LOWER: &str = "polygon lower 0 0 12  0.2 0 0.9  0.2 0 1.9  3.8 0 1.9  3.8 0 0.9\n";
 
-/// Runs rtrace -I on the work plane; returns the values and the CPU seconds it took.
+/// Runs rtrace -I on the work plane; returns the values and the CPU seconds it took. With
+/// `RUNS=N` (N > 1) the mean of N uncorrelated (`-u+`) runs, since at `-aa 0` every ambient
+/// level past the first is a hemisphere of about one sample, which correlated sampling biases
+/// (docs/mkillum.md, "Indirect light"); `AA=a` renders with the ambient cache at `-aa a`.
 fn office_render(dir: &Path, oct: &Path, pts: &[([f64; 3], [f64; 3])], opts: &[&str]) -> (Vec<f64>, f64) {
     let cpu = || {
         let mut u: libc::rusage = unsafe { std::mem::zeroed() };
         unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) };
         u.ru_utime.tv_sec as f64 + u.ru_utime.tv_usec as f64 * 1e-6 + u.ru_stime.tv_sec as f64 + u.ru_stime.tv_usec as f64 * 1e-6
     };
+    let runs: usize = std::env::var("RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
+    let aa = std::env::var("AA").unwrap_or_else(|_| "0".into());
+    let mut opts: Vec<&str> = opts.to_vec();
+    opts.extend(["-aa", aa.as_str()]);
+    if runs > 1 {
+        opts.push("-u+");
+    }
     let t0 = cpu();
-    let e = cm::irradiance(dir, oct, pts, opts);
-    (e, cpu() - t0)
+    let mut e = vec![0.0; pts.len()];
+    for _ in 0..runs {
+        let r = cm::irradiance(dir, oct, pts, &opts);
+        e.iter_mut().zip(r).for_each(|(a, b)| *a += b / runs as f64);
+    }
+    (e, (cpu() - t0) / runs as f64)
 }
 
 #[test]
@@ -463,7 +481,7 @@ fn office_study() {
         let mat = format!("void BSDF bl 6 0 blinds_{s}.xml 0 0 1 . 0 0\nbl {UPPER}void BSDF sh 6 0 shade_{s}.xml 0 0 1 . 0 0\nsh {LOWER}");
         std::fs::write(dir.join(format!("mat_{s}.rad")), mat).unwrap();
         let moct = cm::oconv(dir, &["office.rad", &format!("mat_{s}.rad")], &format!("mat_{s}.oct"));
-        let (e, t) = office_render(dir, &moct, &pts, &["-ab", "7", "-ad", &ad_m, "-as", "0", "-aa", "0", "-lw", &lw]);
+        let (e, t) = office_render(dir, &moct, &pts, &["-ab", "7", "-ad", &ad_m, "-as", "0", "-lw", &lw]);
         eprintln!("BSDF material ({s}): {t:.1} s CPU");
         rows.push((format!("BSDF material, blocks {s}"), e, t));
     }
@@ -477,13 +495,14 @@ fn office_study() {
     for (s, body) in [("r", text.as_str()), ("n", bare.as_str())] {
         std::fs::write(dir.join(format!("ours_{s}.rad")), body).unwrap();
         let loct = cm::oconv(dir, &["office.rad", &format!("ours_{s}.rad")], &format!("ours_{s}.oct"));
-        let (e, t) = office_render(dir, &loct, &pts, &["-ab", "6", "-ad", &ad, "-as", "0", "-aa", "0", "-lw", &lw]);
+        let (e, t) = office_render(dir, &loct, &pts, &["-ab", "6", "-ad", &ad, "-as", "0", "-lw", &lw]);
         eprintln!("ours ({s}): {t:.1} s CPU");
         rows.push((format!("mkillum, layer {s}"), e, t));
     }
     let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
     let row = |e: &[f64], r: usize| mean(&e[4 * r..4 * r + 4]);
-    eprintln!("office, -ad {ad} (BSDF material {ad_m}), -lw {lw}: mean work-plane irradiance (W/m2) and by row from the façade (0.5 .. 5.5 m)");
+    let (runs, aa) = (std::env::var("RUNS").unwrap_or_else(|_| "1".into()), std::env::var("AA").unwrap_or_else(|_| "0".into()));
+    eprintln!("office, -ad {ad} (BSDF material {ad_m}), -lw {lw}, -aa {aa}, runs {runs}: mean work-plane irradiance (W/m2) and by row from the façade (0.5 .. 5.5 m)");
     for (name, e, t) in &rows {
         let by: Vec<String> = (0..6).map(|r| format!("{:.3}", row(e, r))).collect();
         eprintln!("{name:<26} mean {:.4}  rows {}  CPU {t:.1} s", mean(e), by.join(" "));
@@ -538,37 +557,109 @@ fn the_cell_mean_output_keeps_its_averaging_behind_the_layer() {
     assert!((got[3][2] / got[2][2] - 1.0).abs() > 0.01, "{} vs {}", got[3][2], got[2][2]);
 }
 
-/// Open (docs/mkillum.md, "Where it is wrong"): ours comes out 14–17 % above the BSDF
-/// material (and the exact 0.6834 at sensor 0) here. The layer alone, with nothing or a black
-/// polygon behind it, reflects the wall as a plastic does (0.6774 / 0.6829 at -ad 32768); with
-/// the `light` emitter behind it, the extra appears, whatever the emitter's radiance.
+/// A glowing wall (radiance 10, not a light source: only ambient rays find it) 2 m in front of
+/// the window, facing it.
+const LIT_WALL: &str = "void glow wallglow 0 0 4 10 10 10 0\nwallglow polygon lit 0 0 12  1 2 1  3 2 1  3 2 2  1 2 2\n";
+const LIT_WALL_POLY: [[f64; 3]; 4] = [[1.0, 2.0, 1.0], [3.0, 2.0, 1.0], [3.0, 2.0, 2.0], [1.0, 2.0, 2.0]];
+
+/// Our output with and without its layer, the BSDF material (reflection only) and a plastic
+/// window, each with the lit wall and the black room: octrees in that order.
+fn lit_wall_scenes(d: &Path) -> Vec<std::path::PathBuf> {
+    window_file(d, "win", Some((Direction::ReflectionBack, RHO)));
+    let text = mkillum(d, "win.xml", "l+");
+    std::fs::write(d.join("out.rad"), &text).unwrap();
+    std::fs::write(d.join("bare.rad"), without_layer(&text)).unwrap();
+    std::fs::write(d.join("wall.rad"), LIT_WALL).unwrap();
+    cb::wrap_bsdf(d, "rb", "kf", &[(Direction::ReflectionBack, &lambertian(RHO))]);
+    std::fs::write(d.join("m.rad"), format!("void BSDF wm 6 0 rb.xml 0 0 1 . 0 0\nwm {WINDOW}")).unwrap();
+    std::fs::write(d.join("p.rad"), format!("void plastic wm 0 0 5 {RHO} {RHO} {RHO} 0 0\nwm {WINDOW}")).unwrap();
+    [("out.rad", "lit.oct"), ("bare.rad", "bare.oct"), ("m.rad", "mat.oct"), ("p.rad", "pl.oct")]
+        .iter()
+        .map(|(f, name)| cm::oconv(d, &["part1.rad", "wall.rad", f], name))
+        .collect()
+}
+
 #[test]
-#[ignore = "open: the layer's reflection of indirect light is too high with a light behind it"]
-fn the_layer_reflects_a_lit_wall_as_the_bsdf_material() {
-    // The window reflecting indirect light: a glowing wall (radiance 10, not a light source, so
-    // only ambient rays find it) 2 m in front of the window, -ab 2.
+fn the_layer_reflects_indirect_light_as_the_exact_answer() {
+    // Seen by the eye, the layer's reflection of the wall is its own top-level ambient
+    // calculation (all -ad samples): at five points of the window the layer adds ρ E / π,
+    // E = 10 × the wall's projected solid angle there; the BSDF material as a second opinion.
     let d = tempfile::tempdir().unwrap();
-    window_file(d.path(), "win", Some((Direction::ReflectionBack, RHO)));
-    let wall = "void glow wallglow 0 0 4 10 10 10 0\nwallglow polygon lit 0 0 12  1 2 1  3 2 1  3 2 2  1 2 2\n";
-    let text = mkillum(d.path(), "win.xml", "l+");
-    std::fs::write(d.path().join("out.rad"), &text).unwrap();
-    std::fs::write(d.path().join("bare.rad"), without_layer(&text)).unwrap();
-    std::fs::write(d.path().join("wall.rad"), wall).unwrap();
-    cb::wrap_bsdf(d.path(), "rb", "kf", &[(Direction::ReflectionBack, &lambertian(RHO))]);
-    std::fs::write(d.path().join("m.rad"), format!("void BSDF wm 6 0 rb.xml 0 0 1 . 0 0\nwm {WINDOW}")).unwrap();
-    let opts = ["-ab", "2", "-ad", "8192", "-as", "0", "-aa", "0", "-lw", "1e-6"];
+    let oct = lit_wall_scenes(d.path());
+    let opts = ["-ab", "1", "-ad", "8192", "-as", "0", "-aa", "0"];
+    for x in [[2.0, 1.5], [1.2, 1.1], [2.8, 1.9], [1.5, 1.8], [2.6, 1.2]] {
+        let (org, dir) = ([x[0], 1.0, x[1]], [0.0, -1.0, 0.0]);
+        let at = |k: usize| radiance_with(d.path(), &oct[k], org, dir, &opts);
+        let (ours, material) = (at(0) - at(1), at(2));
+        let p = [x[0], 1e-4, x[1]];
+        let exact = RHO / PI * 10.0 * cfsrad::reference::projected_solid_angle(&LIT_WALL_POLY, p, [0.0, 1.0, 0.0]);
+        eprintln!("lit wall, window point {x:?}: exact {exact:.5}, ours {ours:.5} ({:+.2} %), BSDF material {material:.5} ({:+.2} %)", 100.0 * (ours / exact - 1.0), 100.0 * (material / exact - 1.0));
+        assert!((ours / exact - 1.0).abs() < 0.01, "ours {ours} vs exact {exact}");
+        assert!((material / exact - 1.0).abs() < 0.03, "BSDF material {material} vs exact {exact}");
+    }
+}
+
+/// Sensors facing the window, the wall lit only by ambient rays: `-ab 2`, where each ambient
+/// sample on the window starts a hemisphere of about one sample. Prints the correlated (`-u-`)
+/// figures and the mean of `RUNS` uncorrelated (`-u+`) runs against the exact answer, for ours,
+/// the BSDF material and a plastic window (docs/mkillum.md, "Indirect light"). Also a plastic
+/// window alone, with and without a tiny lamp elsewhere that adds 7e-5. A measurement:
+///   cargo test --release --test mkillum_reflection -- --ignored --nocapture lit_wall
+#[test]
+#[ignore = "a measurement (uncorrelated runs are seeded from the clock)"]
+fn lit_wall_sensors_correlated_and_uncorrelated() {
+    const RUNS: usize = 8;
+    let d = tempfile::tempdir().unwrap();
+    let oct = lit_wall_scenes(d.path());
     let pts = sensors();
-    let mut e = Vec::new();
-    for (f, name) in [("out.rad", "lit.oct"), ("bare.rad", "bare.oct"), ("m.rad", "mat.oct")] {
-        let oct = cm::oconv(d.path(), &["part1.rad", "wall.rad", f], name);
-        e.push(cm::irradiance(d.path(), &oct, &pts, &opts));
-    }
+    let opts = |u: &'static str| ["-ab", "2", "-ad", "8192", "-as", "0", "-aa", "0", "-lw", "1e-6", u];
+    let mean = |o: &Path| -> Vec<f64> {
+        let mut s = vec![0.0; pts.len()];
+        for _ in 0..RUNS {
+            let e = cm::irradiance(d.path(), o, &pts, &opts("-u+"));
+            s.iter_mut().zip(e).for_each(|(a, b)| *a += b / RUNS as f64);
+        }
+        s
+    };
+    let corr: Vec<Vec<f64>> = oct.iter().map(|o| cm::irradiance(d.path(), o, &pts, &opts("-u-"))).collect();
+    let unc: Vec<Vec<f64>> = oct.iter().map(|o| mean(o)).collect();
     for k in 0..pts.len() {
-        let ours = e[0][k] - e[1][k];
-        eprintln!("lit wall, sensor {k}: reflected, ours {ours:.5} (with {:.5}, without {:.5}), BSDF material {:.5} ({:+.2} %)", e[0][k], e[1][k], e[2][k], 100.0 * (ours / e[2][k] - 1.0));
+        let exact = lit_wall_exact(pts[k].0, pts[k].1);
+        let pc = |v: f64| 100.0 * (v / exact - 1.0);
+        let (oc, ou) = (corr[0][k] - corr[1][k], unc[0][k] - unc[1][k]);
+        eprintln!(
+            "sensor {k}: exact {exact:.4}; -u-: ours {oc:.4} ({:+.1} %), BSDF {:.4} ({:+.1} %), plastic {:.4} ({:+.1} %); -u+ mean of {RUNS}: ours {ou:.4} ({:+.1} %), BSDF {:.4} ({:+.1} %), plastic {:.4} ({:+.1} %)",
+            pc(oc), corr[2][k], pc(corr[2][k]), corr[3][k], pc(corr[3][k]), pc(ou), unc[2][k], pc(unc[2][k]), unc[3][k], pc(unc[3][k])
+        );
     }
+    // The same correlation without our output: a plastic window, and a tiny lamp elsewhere.
+    std::fs::write(d.path().join("tiny.rad"), "void light tm 0 0 3 0.3 0.3 0.3\ntm sphere tiny 0 0 4 -2 3 1.5 0.05\n").unwrap();
+    let with_lamp = cm::oconv(d.path(), &["part1.rad", "wall.rad", "p.rad", "tiny.rad"], "pl_lamp.oct");
+    let lamp_only = cm::oconv(d.path(), &["part1.rad", "tiny.rad"], "lamp.oct");
+    let (lc, lu, l0) = (cm::irradiance(d.path(), &with_lamp, &pts, &opts("-u-")), mean(&with_lamp), cm::irradiance(d.path(), &lamp_only, &pts, &opts("-u-")));
     for k in 0..pts.len() {
-        let ours = e[0][k] - e[1][k];
-        assert!((ours / e[2][k] - 1.0).abs() < 0.03, "ours {ours} vs BSDF material {}", e[2][k]);
+        let exact = lit_wall_exact(pts[k].0, pts[k].1);
+        eprintln!("sensor {k}: plastic window, a tiny lamp elsewhere (alone {:.1e}): -u- {:.4} ({:+.1} %), -u+ mean {:.4} ({:+.1} %)", l0[k], lc[k], 100.0 * (lc[k] / exact - 1.0), lu[k], 100.0 * (lu[k] / exact - 1.0));
     }
+}
+
+/// The exact one-bounce light of the lit wall reflected by a Lambertian window (ρ) at a sensor:
+/// ∫ (ρ/π) E_wall(x) cosθ_w cosθ_s / r² dA over the window (midpoint grid, 200 × 100 cells).
+fn lit_wall_exact(p: [f64; 3], n: [f64; 3]) -> f64 {
+    let (nu, nv) = (200, 100);
+    let da = 2.0 / (nu * nv) as f64;
+    let mut e = 0.0;
+    for i in 0..nu {
+        for j in 0..nv {
+            let x = [1.0 + 2.0 * (i as f64 + 0.5) / nu as f64, 0.0, 1.0 + (j as f64 + 0.5) / nv as f64];
+            let ew = 10.0 * cfsrad::reference::projected_solid_angle(&LIT_WALL_POLY, x, [0.0, 1.0, 0.0]);
+            let d = [p[0] - x[0], p[1] - x[1], p[2] - x[2]];
+            let r2 = cm::dot(d, d);
+            let (cw, cs) = (d[1] / r2.sqrt(), -cm::dot(d, n) / r2.sqrt());
+            if cw > 0.0 && cs > 0.0 {
+                e += RHO / PI * ew * cw * cs / r2 * da;
+            }
+        }
+    }
+    e
 }

@@ -5,17 +5,12 @@ import json
 import math
 import os
 import pathlib
-import signal
-import subprocess
-import sys
-import textwrap
-import time
 
 import numpy as np
 import pytest
 
 import cfsrad
-from test_mkillum import descendants
+from conftest import ctrl_c_leaves_nothing
 from test_model import box_model
 
 # Two days at Lausanne: 21 March clear (direct sun through the south CFS from 8 to 16 h),
@@ -134,36 +129,8 @@ def test_ctrl_c_during_a_year_leaves_no_output(tmp_path, redirect_set):
     d.mkdir()
     box_model(d, redirect_set)
     (d / "two.wea").write_text(weather_text())
-    tmp, status = tmp_path / "tmp", tmp_path / "steps.txt"
-    tmp.mkdir()
-    before = sorted(p.name for p in d.iterdir())
-    script = textwrap.dedent(f"""
-        import sys, cfsrad
-        def step(s):
-            with open({str(status)!r}, "a") as f:
-                f.write(s + "\\n")
-        try:
-            cfsrad.Model.load("cfsrad.toml").annual("two.wea", quick=True, out="res", progress=step)
-        except KeyboardInterrupt:
-            sys.exit(130)
-        sys.exit(0)
-    """)
-    child = subprocess.Popen([sys.executable, "-c", script], cwd=d, env=dict(os.environ, TMPDIR=str(tmp)), stderr=subprocess.PIPE)
-    deadline = time.time() + 300
     # Interrupted while one of the engine's ray tracers runs for the year.
-    while not (status.exists() and "the year" in status.read_text() and any(c in ("rcontrib", "rtrace") for _, c in descendants(child.pid))):
-        assert child.poll() is None, f"the year ended before it was interrupted: {child.stderr.read().decode()}"
-        assert time.time() < deadline, "no ray tracer ever ran"
-        time.sleep(0.05)
-    seen = descendants(child.pid)
-    assert any(p.name.startswith(".res.tmp-") for p in d.iterdir()), "no output was being written"
-    child.send_signal(signal.SIGINT)
-    err = child.communicate(timeout=120)[1].decode()
-    assert child.returncode == 130, err
-    assert sorted(p.name for p in d.iterdir()) == before, "output (or a temporary directory) left beside the model"
-    assert list(tmp.iterdir()) == [], "temporary files left"
-    alive = [(p, c) for p, c in seen if pathlib.Path(f"/proc/{p}").exists() and pathlib.Path(f"/proc/{p}/comm").read_text().strip() == c]
-    assert alive == [], f"still running after Ctrl-C: {alive}"
+    ctrl_c_leaves_nothing(d, tmp_path, 'annual("two.wea", quick=True, out="res", progress=step)', "the year", ("rcontrib", "rtrace"))
 
 
 def test_run_at_an_hour_of_a_weather_file_gives_the_cli_numbers(tmp_path, redirect_set, cli):

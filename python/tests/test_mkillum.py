@@ -11,7 +11,7 @@ import time
 import pytest
 
 import cfsrad
-from conftest import REPO, run_engine
+from conftest import REPO, descendants, run_engine
 
 SKY = "void glow sky_glow\n0\n0\n4 1 1 1 0\nsky_glow source sky\n0\n0\n4 0 1 0 180\n"
 
@@ -67,24 +67,6 @@ def test_an_mkillum_error_raises_with_file_and_line(tmp_path, redirect_set, monk
     r = subprocess.run([mkillum_bin(), "-ab", "0", "scene.oct", "<", "bad.rad"], cwd=d, capture_output=True, text=True)
     assert r.returncode == 1 and r.stderr.strip() == f"mkillum: fatal - {e.value}"
     assert sorted(p.name for p in d.iterdir()) == ["bad.rad", "in.rad", "scene.oct", "sky.rad", "w.xml"]
-
-
-def descendants(pid):
-    kids = {}
-    for p in pathlib.Path("/proc").iterdir():
-        if p.name.isdigit():
-            try:
-                stat = (p / "stat").read_text()
-                ppid = int(stat.rsplit(")", 1)[1].split()[1])
-                kids.setdefault(ppid, []).append((int(p.name), (p / "comm").read_text().strip()))
-            except (OSError, ValueError, IndexError):
-                pass
-    out, todo = [], [pid]
-    while todo:
-        for k in kids.get(todo.pop(), []):
-            out.append(k)
-            todo.append(k[0])
-    return out
 
 
 def test_ctrl_c_stops_mkillum_and_leaves_nothing(tmp_path, redirect_set):

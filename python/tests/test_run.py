@@ -1,20 +1,13 @@
 """Model.run: one moment from Python, against `cfsrad run` on the same model and sky."""
 
 import json
-import os
 import pathlib
-import signal
-import subprocess
-import sys
-import textwrap
-import time
 
 import numpy as np
 import pytest
 
 import cfsrad
-from conftest import run_engine
-from test_mkillum import descendants
+from conftest import ctrl_c_leaves_nothing, run_engine
 from test_model import box_model
 
 GLOWS = (
@@ -112,39 +105,11 @@ def test_run_errors_raise_with_the_cli_message(tmp_path, redirect_set, cli):
 def test_ctrl_c_during_a_run_leaves_no_output(tmp_path, redirect_set):
     d = tmp_path / "model"
     d.mkdir()
-    toml, sky = box_with_view(d, redirect_set)
-    tmp, status = tmp_path / "tmp", tmp_path / "steps.txt"
-    tmp.mkdir()
-    before = sorted(p.name for p in d.iterdir())
+    box_with_view(d, redirect_set)
     # Full settings (mkillum s=40000, a 400 x 300 picture at -ab 2): interrupted once the
     # scene is being built (the output's temporary directory holds the work by then), while
     # an engine program runs (mkillum's rtrace, else the grid's rtrace or rpict).
-    script = textwrap.dedent(f"""
-        import sys, cfsrad
-        def step(s):
-            with open({str(status)!r}, "a") as f:
-                f.write(s + "\\n")
-        try:
-            cfsrad.Model.load("cfsrad.toml").run(sky="sky.rad", out="res", progress=step)
-        except KeyboardInterrupt:
-            sys.exit(130)
-        sys.exit(0)
-    """)
-    child = subprocess.Popen([sys.executable, "-c", script], cwd=d, env=dict(os.environ, TMPDIR=str(tmp)), stderr=subprocess.PIPE)
-    deadline = time.time() + 300
-    while not (status.exists() and "building the scene" in status.read_text() and any(c in ("rtrace", "rpict") for _, c in descendants(child.pid))):
-        assert child.poll() is None, f"the run ended before it was interrupted: {child.stderr.read().decode()}"
-        assert time.time() < deadline, "the scene was never built"
-        time.sleep(0.05)
-    seen = descendants(child.pid)
-    assert any(p.name.startswith(".res.tmp-") for p in d.iterdir()), "no output was being written"
-    child.send_signal(signal.SIGINT)  # to Python alone: cfsrad stops its children itself
-    err = child.communicate(timeout=120)[1].decode()
-    assert child.returncode == 130, err
-    assert sorted(p.name for p in d.iterdir()) == before, "output (or a temporary directory) left beside the model"
-    assert list(tmp.iterdir()) == [], "temporary files left"
-    alive = [(p, c) for p, c in seen if pathlib.Path(f"/proc/{p}").exists() and pathlib.Path(f"/proc/{p}/comm").read_text().strip() == c]
-    assert alive == [], f"still running after Ctrl-C: {alive}"
+    ctrl_c_leaves_nothing(d, tmp_path, 'run(sky="sky.rad", out="res", progress=step)', "building the scene", ("rtrace", "rpict"))
 
 
 def test_run_with_your_ambient_settings_gives_the_cli_numbers(tmp_path, redirect_set, cli):

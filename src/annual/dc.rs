@@ -49,7 +49,7 @@ pub struct CfsWindow<'a> {
     pub offset: f64,
 }
 
-fn floats(bytes: &[u8]) -> Vec<f32> {
+pub(super) fn floats(bytes: &[u8]) -> Vec<f32> {
     bytes.chunks_exact(4).map(|b| f32::from_ne_bytes([b[0], b[1], b[2], b[3]])).collect()
 }
 
@@ -145,6 +145,20 @@ pub fn glow_name(k: usize) -> String {
     format!("cfs_glow{k}")
 }
 
+/// rcontrib's arguments for the receivers: each window's own copy of the patch functions
+/// (two bases may differ), written to `cwd` as `cfs_bins{k}.cal`, and its modifier.
+pub fn receiver_args(cwd: &Path, receivers: &[Receiver]) -> anyhow::Result<Vec<String>> {
+    let mut a = Vec::new();
+    for (k, r) in receivers.iter().enumerate() {
+        let name = format!("cfs_bins{k}.cal");
+        let text = bins_cal(r.rows, &r.frame, "cf_bin").replace("cf_", &format!("c{k}_"));
+        let cal = cwd.join(&name);
+        crate::fsutil::write_bytes_atomic(&cal, text.as_bytes()).with_context(|| format!("writing {}", cal.display()))?;
+        a.extend(["-f".to_string(), name, "-bn".into(), r.rows.len().to_string(), "-b".into(), format!("c{k}_bin"), "-m".into(), r.modifier.clone()]);
+    }
+    Ok(a)
+}
+
 /// rcontrib -I+ from the sensors with each CFS window its own glow (`Receiver::modifier`,
 /// binned by its own function file) and the sky as `skyglow`: every matrix in one run.
 #[allow(clippy::too_many_arguments)]
@@ -162,21 +176,14 @@ pub fn sensor_matrices(
     for s in sensors {
         input.push_str(&format!("{} {} {} {} {} {}\n", s[0], s[1], s[2], s[3], s[4], s[5]));
     }
-    let mut run = Run::new(engine, "rcontrib")
+    let run = Run::new(engine, "rcontrib")
         .args(["-h", "-faf", "-u-", "-I+", "-ab"])
         .arg(ab.to_string())
         .arg("-ad")
         .arg(ad.to_string())
         .args(["-lw", &format!("{}", 0.5 / ad as f64)]);
-    for (k, r) in receivers.iter().enumerate() {
-        // Each window's own copy of the patch functions (two bases may differ).
-        let name = format!("cfs_bins{k}.cal");
-        let text = bins_cal(r.rows, &r.frame, "cf_bin").replace("cf_", &format!("c{k}_"));
-        let cal = cwd.join(&name);
-        crate::fsutil::write_bytes_atomic(&cal, text.as_bytes()).with_context(|| format!("writing {}", cal.display()))?;
-        run = run.args(["-f", &name, "-bn"]).arg(r.rows.len().to_string()).args(["-b", &format!("c{k}_bin"), "-m", &r.modifier]);
-    }
     let out = run
+        .args(receiver_args(cwd, receivers)?)
         .args(reinhart_args(mf))
         .arg(octree)
         .cwd(cwd)
@@ -264,7 +271,7 @@ pub fn sun_through_glazing(
 }
 
 /// `k` stratified directions, cosine-weighted about the unit normal `n`.
-fn cosine_directions(n: [f64; 3], k: usize, rng: &mut impl Rng) -> Vec<[f64; 3]> {
+pub(super) fn cosine_directions(n: [f64; 3], k: usize, rng: &mut impl Rng) -> Vec<[f64; 3]> {
     let a = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
     let cross = |p: [f64; 3], q: [f64; 3]| [p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]];
     let t = cross(n, a);
@@ -280,63 +287,4 @@ fn cosine_directions(n: [f64; 3], k: usize, rng: &mut impl Rng) -> Vec<[f64; 3]>
         out.push([0, 1, 2].map(|c| x * t[c] + y * b[c] + z * n[c]));
     }
     out
-}
-
-/// The plain glazing's sky coefficients without the sensors' direct view (sensor ← Reinhart
-/// patch, ≥ 1 reflection). The sensor's own first level is sampled here: `k` cosine-weighted
-/// rays per sensor, traced twice by rcontrib in radiance mode with the same rays: in
-/// `octree` at `-ab ab − 1` (everything: E = π · mean L), and in `closed` (the CFS opening
-/// black) at `-ab 0`, where only the sky seen straight through the glazing counts. The glass
-/// passes a ray deterministically, so that direct part is the same number in both runs and
-/// the difference is the reflected light alone, with no Monte Carlo estimate of the direct
-/// view in it (the exact direct sun is `sun_through_glazing`'s).
-#[allow(clippy::too_many_arguments)]
-pub fn sky_indirect(
-    engine: &Engine,
-    octree: &Path,
-    closed: &Path,
-    cwd: &Path,
-    sensors: &[[f64; 6]],
-    mf: u32,
-    ab: u32,
-    k: usize,
-) -> anyhow::Result<Mat> {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
-    let mut input = String::with_capacity(sensors.len() * k * 60);
-    for s in sensors {
-        for d in cosine_directions([s[3], s[4], s[5]], k, &mut rng) {
-            input.push_str(&format!("{} {} {} {} {} {}\n", s[0], s[1], s[2], d[0], d[1], d[2]));
-        }
-    }
-    let np = super::sky::reinhart_patches(mf);
-    let run = |oct: &Path, ab: u32, what: &str| -> anyhow::Result<Vec<f32>> {
-        let out = Run::new(engine, "rcontrib")
-            .args(["-h", "-faf", "-u-", "-I-", "-ab"])
-            .arg(ab.to_string())
-            .args(["-ad", "4", "-lw", "1e-5", "-c"])
-            .arg(k.to_string())
-            .args(reinhart_args(mf))
-            .arg(oct)
-            .cwd(cwd)
-            .output(Some(input.as_bytes()))
-            .with_context(|| format!("rcontrib for the plain glazing's sky coefficients ({what})"))?;
-        let v = floats(&out.stdout);
-        if v.len() != sensors.len() * np * 3 {
-            bail!("rcontrib wrote {} floats ({what}), expected {} sensors × {np} × 3: {}", v.len(), sensors.len(), out.stderr.trim());
-        }
-        Ok(v)
-    };
-    let all = run(octree, ab.saturating_sub(1), "all paths")?;
-    let direct = run(closed, 0, "the direct view")?;
-    let mut m = Mat::zeros(sensors.len(), np);
-    // rcontrib -c k writes the mean over its k rays.
-    let w = std::f32::consts::PI;
-    let grey = |c: &[f32]| 0.265 * c[0] + 0.670 * c[1] + 0.065 * c[2];
-    for s in 0..sensors.len() {
-        for p in 0..np {
-            let at = (s * np + p) * 3;
-            m.set(s, p, (w * (grey(&all[at..at + 3]) - grey(&direct[at..at + 3]))).max(0.0));
-        }
-    }
-    Ok(m)
 }

@@ -27,6 +27,7 @@ pub mod sweep;
 pub mod threephase;
 pub mod timestep;
 pub mod truth;
+pub mod view;
 pub mod weather;
 
 use std::path::{Path, PathBuf};
@@ -238,7 +239,7 @@ pub fn session<T>(opts: &Options, work: &Path, f: impl FnOnce(&Session) -> anyho
     if sensors.is_empty() {
         anyhow::bail!("{}: the model has no sensors (add a [[grid]])", model.path.display());
     }
-    let ctx = stages::Ctx { engine, model, work, st, sensors, grids, offset: model.from_metres(0.005), runs: std::cell::Cell::new(0) };
+    let ctx = stages::Ctx { engine, model, work, st, sensors, grids, offset: model.from_metres(0.005), runs: Default::default() };
     f(&Session { ctx, w, loaded: &loaded, total })
 }
 
@@ -260,7 +261,7 @@ pub fn finish(s: &Session, sh: pipeline::Shared, truth: Option<Vec<truth::TruthH
     let costs = method_costs(&sh, &parts, &years);
     let first = years.iter().map(|y| y.cost).fold(sh.cost, pipeline::Cost::plus);
     let first = sh.dc_cost.iter().chain(&sh.klems_cost).chain(parts.iter().flat_map(|p| &p.cost)).fold(first, |a, b| a.plus(*b));
-    let runs_first = ctx.runs.get();
+    let runs_first = ctx.runs();
     let speed = if opts.bench { Some(timestep::measure(ctx.engine, &ctx.work, &ops_matrix(&parts[0].ops)?.0, &ops_matrix(&parts[0].ops)?.1)?) } else { None };
     let variants = variants(ctx, loaded, &sh, &parts, w, first, out)?;
     let checks = checks::run(ctx, w, &years, truth)?;
@@ -318,7 +319,7 @@ fn variants(ctx: &stages::Ctx, l: &pipeline::Loaded, sh: &pipeline::Shared, part
     for (k, c) in &l.extra {
         let tag = pipeline::variant_tag(&wins[*k].name, &c.xml);
         let clock = Clock::start();
-        let runs0 = ctx.runs.get();
+        let runs0 = ctx.runs();
         let p = pipeline::window_parts(sh, *k, c, &format!("-{tag}"))?;
         let ops: Vec<&stages::Operands> = parts.iter().enumerate().map(|(j, q)| if j == *k { &p.ops } else { &q.ops }).collect();
         let mut years = Vec::new();
@@ -330,7 +331,7 @@ fn variants(ctx: &stages::Ctx, l: &pipeline::Loaded, sh: &pipeline::Shared, part
         output::write_years(ctx, w, &years, &dir)?;
         res.push(json!({
             "window": wins[*k].name, "xml": c.xml.display().to_string(), "dir": format!("variants/{tag}"),
-            "wall_s": wall, "cpu_s": cpu, "rcontrib_runs": ctx.runs.get() - runs0,
+            "wall_s": wall, "cpu_s": cpu, "rcontrib_runs": ctx.runs() - runs0,
             "share_of_first_wall": wall / first.wall_s.max(1e-9), "share_of_first_cpu": cpu / first.cpu_s.max(1e-9),
             "methods": output::metrics_json(ctx, w, &years)?,
         }));

@@ -105,12 +105,21 @@ pub struct Shared {
 /// Stages 1–4: skies and suns, octrees, sensor runs, each window's D, V (Klems) and shadowing.
 pub fn shared(ctx: &Ctx, w: &super::weather::Weather, cfs: &[Cfs]) -> anyhow::Result<Shared> {
     let c = Clock::start();
-    let skies = stages::skies(ctx, w)?;
     let oct = stages::octrees(ctx)?;
     let bases = bases_of(cfs);
     let rows: Vec<&Basis> = bases.iter().map(|b| b.0.as_ref()).collect();
     let blocks = stages::sensor_blocks(ctx.sensors.len(), ctx.st.sensor_block);
-    let runs = stages::SensorRuns::stitch(blocks.into_iter().map(|b| stages::sensor_runs(ctx, &oct, &rows, &skies, b)).collect::<anyhow::Result<_>>()?);
+    // The skies (gendaylit per hour) beside the sensor runs that need no sun.
+    let (skies, views) = std::thread::scope(|sc| {
+        let skies = sc.spawn(|| stages::skies(ctx, w));
+        let views: anyhow::Result<Vec<_>> = blocks.iter().map(|b| stages::sensor_views(ctx, &oct, &rows, b.clone())).collect();
+        (skies.join().unwrap_or_else(|p| std::panic::resume_unwind(p)), views)
+    });
+    let (skies, mut views) = (skies?, views?);
+    for (v, b) in views.iter_mut().zip(&blocks) {
+        v.plain_sun = stages::plain_sun(ctx, &oct, &skies, b.clone())?;
+    }
+    let runs = stages::SensorRuns::stitch(views);
     let cost = Cost::of(&c);
     let (mut dc, mut klems, mut dc_cost, mut klems_cost) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (k, b) in bases.iter().enumerate() {

@@ -4,10 +4,10 @@
 //! rcontrib), each CFS window's D and sun shadowing, each variant's T (the only stage that
 //! reads the CFS data), and the time step of one grid.
 
-use std::cell::Cell;
 use std::ops::Range;
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::Context;
 
@@ -16,7 +16,7 @@ use super::dc::{self, CfsWindow, Mat, Receiver};
 use super::sky::{self, Sun};
 use super::timestep::{hcat, product, vcat};
 use super::weather::Weather;
-use super::{Settings, add, scale, threephase, write};
+use super::{Settings, add, scale, threephase, view, write};
 use crate::basis::{Basis, KLEMS_FULL, standard};
 use crate::engine::Engine;
 use crate::model::{Model, Window, panes};
@@ -33,12 +33,16 @@ pub struct Ctx<'a> {
     pub grids: Vec<(String, Range<usize>)>,
     /// How far outside a CFS window rays toward the sky start (5 mm, in model units).
     pub offset: f64,
-    pub runs: Cell<usize>,
+    pub runs: AtomicUsize,
 }
 
 impl Ctx<'_> {
     fn ran(&self, n: usize) {
-        self.runs.set(self.runs.get() + n);
+        self.runs.fetch_add(n, Ordering::Relaxed);
+    }
+    /// The ray-tracing runs counted so far.
+    pub fn runs(&self) -> usize {
+        self.runs.load(Ordering::Relaxed)
     }
     pub fn cfs_windows(&self) -> Vec<&Window> {
         self.model.cfs_windows().collect()
@@ -153,38 +157,72 @@ pub fn sensor_blocks(n: usize, block: usize) -> Vec<Range<usize>> {
 /// Stage 3: every sensor run of the sensors `block`, all CFS windows at once (`rows[k]`:
 /// window k's outgoing basis); every matrix has the block's sensors as rows.
 pub fn sensor_runs(ctx: &Ctx, oct: &Octrees, rows: &[&Basis], skies: &Skies, block: Range<usize>) -> anyhow::Result<SensorRuns> {
+    let mut r = sensor_views(ctx, oct, rows, block.clone())?;
+    r.plain_sun = plain_sun(ctx, oct, skies, block)?;
+    Ok(r)
+}
+
+/// The part of stage 3 that needs no sun (all of it but `plain_sun`, left empty), so that it
+/// can run beside stage 1.
+pub fn sensor_views(ctx: &Ctx, oct: &Octrees, rows: &[&Basis], block: Range<usize>) -> anyhow::Result<SensorRuns> {
     let (e, st, sen) = (ctx.engine, &ctx.st, &ctx.sensors[block]);
     let wins = ctx.cfs_windows();
     let frames: Vec<dc::Frame> = wins.iter().map(|w| w.frame().context("a CFS window without a BSDF frame")).collect::<anyhow::Result<_>>()?;
     let ours = receivers(rows, &frames);
-    let run = |r: &[Receiver], ab: u32| {
-        ctx.ran(1);
-        dc::sensor_matrices(e, &oct.dc, &ctx.work, sen, r, st.mf, ab, st.ad)
-    };
-    let sm = run(&ours, st.ab)?;
-    let smv = if st.v_ab == st.ab { None } else { Some(run(&ours, st.v_ab)?) };
-    let smd = run(&ours, 1)?;
     let kl = standard(KLEMS_FULL);
-    let kls: Vec<&Basis> = vec![&kl; wins.len()];
-    let smd_k = run(&receivers(&kls, &frames), 1)?;
-    let (v, c_v) = match smv {
-        Some(m) => (m.v, m.sky),
-        None => (sm.v.clone(), sm.sky.clone()),
-    };
-    // The sun straight through the plain glazing at its true position (exact), and its
-    // interreflected part with no estimate of the direct view in it (`dc::sky_indirect`).
-    let dirs = skies.sun_dirs();
-    let through = dc::sun_through_glazing(e, &oct.closed, &ctx.work, sen, &dirs)?;
-    let nh = skies.suns.len();
-    let mut plain_sun = Mat::zeros(sen.len(), nh);
+    let viewed: Vec<view::Viewed> = wins.iter().zip(rows).zip(&frames).map(|((w, r), f)| view::Viewed { window: w, frame: *f, bases: vec![*r, &kl] }).collect();
+    let bins = dc::receiver_args(&ctx.work, &ours)?;
+    let nos: Vec<usize> = rows.iter().map(|r| r.len()).collect();
+    let (k, cwd, dcoct) = (st.ad as usize, &ctx.work, &oct.dc);
+    // Independent runs, each deterministic (-u-, its own rays), side by side on the cores:
+    // the plain glazing's sky coefficients at `-ab ab` (the truth's sky is a glow too); V's
+    // direct view by area (own rows and Klems Full, for five-phase); the reflected part in
+    // two halves of the explicit rays (which also give the plain glazing's sky split).
+    ctx.ran(3);
+    let (sm, direct, halves) = std::thread::scope(|sc| {
+        let sm = sc.spawn(|| dc::sensor_matrices(e, dcoct, cwd, sen, &[], st.mf, st.ab, st.ad));
+        let direct = sc.spawn(|| view::direct_view(e, dcoct, cwd, sen, &viewed, k));
+        let half = |seed: u64| {
+            let (bins, nos) = (&bins, &nos);
+            move || view::reflected(e, dcoct, cwd, sen, bins, nos, st.mf, st.v_ab, k.div_ceil(2), seed)
+        };
+        let (h0, h1) = (sc.spawn(half(23)), sc.spawn(half(24)));
+        (joined(sm), joined(direct), [joined(h0), joined(h1)])
+    });
+    let (sm, mut direct) = (sm?, direct?);
+    let [h0, h1] = halves;
+    let refl = view::Reflected::mean(h0?, h1?);
+    let (mut v, mut v_dir, mut v_dir_k) = (Vec::new(), Vec::new(), Vec::new());
+    for (d, r) in direct.iter_mut().zip(&refl.v) {
+        let (own, klems) = (d.remove(0), d.remove(0));
+        v.push(add(&own, r));
+        v_dir.push(own);
+        v_dir_k.push(klems);
+    }
+    // Three-phase's sky through the plain glazing with the sun smeared in it: the truth has
+    // that sun as a light source, one reflection more than a glow (`v_ab`).
+    let c_v = add(&refl.c_dir, &refl.c_ind);
+    let plain_sun = Mat::zeros(sen.len(), 0);
+    Ok(SensorRuns { c: sm.sky, c_v, c_dir: refl.c_dir, c_ind: refl.c_ind, plain_sun, v, v_dir, v_dir_k })
+}
+
+/// The sun straight through the plain glazing at its true position (exact), sensor × hour;
+/// its interreflected part is `c_ind`, with no estimate of the direct view in it.
+pub fn plain_sun(ctx: &Ctx, oct: &Octrees, skies: &Skies, block: Range<usize>) -> anyhow::Result<Mat> {
+    let sen = &ctx.sensors[block];
+    let through = dc::sun_through_glazing(ctx.engine, &oct.closed, &ctx.work, sen, &skies.sun_dirs())?;
+    let mut m = Mat::zeros(sen.len(), skies.suns.len());
     for (k, (h, sn)) in skies.suns.iter().enumerate().filter_map(|(h, s)| s.map(|s| (h, s))).enumerate() {
         for s in 0..sen.len() {
-            plain_sun.set(s, h, through.at(s, k) * sn.normal_irradiance() as f32);
+            m.set(s, h, through.at(s, k) * sn.normal_irradiance() as f32);
         }
     }
-    ctx.ran(2);
-    let c_ind = dc::sky_indirect(e, &oct.dc, &oct.closed, &ctx.work, sen, st.mf, st.v_ab, st.ad as usize)?;
-    Ok(SensorRuns { c: sm.sky, c_v, c_dir: smd.sky, c_ind, plain_sun, v, v_dir: smd.v, v_dir_k: smd_k.v })
+    Ok(m)
+}
+
+/// A scoped thread's result (its panic, if any, goes on: it is a bug, not an input error).
+fn joined<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
 }
 
 impl SensorRuns {

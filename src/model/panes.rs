@@ -22,6 +22,20 @@ pub fn exterior_points(w: &Window, n: usize, offset: f64, rng: &mut impl Rng) ->
     pts
 }
 
+/// About `n` stratified points on the window's panes (at least one per pane), each with the
+/// area it stands for: the quadrature of an integral over the window.
+pub fn area_samples(w: &Window, n: usize, rng: &mut impl Rng) -> Vec<(V3, f64)> {
+    let total = w.area();
+    let mut out = Vec::with_capacity(n + w.polygons.len());
+    for p in &w.polygons {
+        let k = ((n as f64 * p.area() / total).round() as usize).max(1);
+        let pts = pane_points(p, k, rng);
+        let a = p.area() / pts.len() as f64;
+        out.extend(pts.into_iter().map(|q| (q, a)));
+    }
+    out
+}
+
 /// `k` stratified points inside one polygon.
 fn pane_points(p: &Polygon, k: usize, rng: &mut impl Rng) -> Vec<V3> {
     let (u, v) = plane_axes(p.normal());
