@@ -1,5 +1,6 @@
 //! Study (issue 15): the plain glazing's interreflected sky coefficients, the old way
-//! (C at -ab 7 − C at -ab 1, two independent runs) against `dc::sky_indirect`, in a finished
+//! (C at -ab 7 − C at -ab 1, two independent runs) against `view::reflected` (explicit rays,
+//! the same rays at -ab 6 and -ab 0), in a finished
 //! `cfsrad annual` run's work directory: `cargo run --release --example annual_indirect -- DIR/work`.
 use cfsrad::annual::dc;
 
@@ -18,8 +19,9 @@ fn main() -> anyhow::Result<()> {
     let ab7 = dc::sensor_matrices(engine, &work.join("dc.oct"), &work, &sel, &recv, 1, 7, 8192)?;
     let ab1 = dc::sensor_matrices(engine, &work.join("dc.oct"), &work, &sel, &recv, 1, 1, 8192)?;
     let t = std::time::Instant::now();
-    let new = dc::sky_indirect(engine, &work.join("dc.oct"), &work.join("closed.oct"), &work, &sel, 1, std::env::var("AB").ok().and_then(|s| s.parse().ok()).unwrap_or(7), 8192)?;
-    eprintln!("sky_indirect {:.2} s for {} sensors", t.elapsed().as_secs_f64(), sel.len());
+    let ab = std::env::var("AB").ok().and_then(|s| s.parse().ok()).unwrap_or(7);
+    let new = cfsrad::annual::view::reflected(engine, &work.join("dc.oct"), &work, &sel, &[], &[], 1, ab, 8192, 23)?.c_ind;
+    eprintln!("view::reflected {:.2} s for {} sensors", t.elapsed().as_secs_f64(), sel.len());
     for (j, &s) in pick.iter().enumerate() {
         let (mut so, mut sn, mut sd, mut su) = (0.0, 0.0, 0.0, 0.0);
         for p in 0..new.cols {

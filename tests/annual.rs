@@ -316,21 +316,58 @@ fn interreflected_sky_has_no_direct_view() {
     let engine = cfsrad::engine::Engine::ensure().unwrap();
     let d = tempfile::tempdir().unwrap();
     let black = |t: &str| t.replace("5 0.8 0.8 0.8 0 0", "5 0 0 0 0 0").replace("5 0.6 0.6 0.6 0 0", "5 0 0 0 0 0").replace("5 0.3 0.3 0.3 0 0", "5 0 0 0 0 0");
-    let (model, oct, closed) = leso_octrees(d.path(), Some(&black));
+    let (model, oct, _) = leso_octrees(d.path(), Some(&black));
     let mats = std::fs::read_to_string(model.root.join("materials.rad")).unwrap();
     assert!(!mats.contains("0.6 0.6 0.6") && mats.contains("glass"), "the office's materials changed: update this test");
     let upper = model.window("upper").unwrap();
     // Front row (0.5 m from the façade, seeing much sky) and one deeper in the room.
     let sensors = [[1.725, 0.5, 0.8, 0.0, 0.0, 1.0], [1.725, 2.0, 0.8, 0.0, 0.0, 1.0]];
-    let ind = dc::sky_indirect(engine, &oct, &closed, d.path(), &sensors, 1, 3, 1024).unwrap();
     let kl = standard(KLEMS_FULL);
     let recv = [dc::Receiver { modifier: dc::glow_name(0), rows: &kl, frame: upper.frame().unwrap() }];
-    let dir = dc::sensor_matrices(engine, &oct, d.path(), &sensors, &recv, 1, 1, 1024).unwrap();
+    let bins = dc::receiver_args(d.path(), &recv).unwrap();
+    let r = cfsrad::annual::view::reflected(engine, &oct, d.path(), &sensors, &bins, &[kl.len()], 1, 3, 1024, 23).unwrap();
     for s in 0..sensors.len() {
-        let seen: f64 = (0..dir.sky.cols).map(|p| dir.sky.at(s, p) as f64).sum();
+        let seen: f64 = (0..r.c_dir.cols).map(|p| r.c_dir.at(s, p) as f64).sum();
         assert!(seen > 0.01, "sensor {s} should see the sky through the glazing: {seen}");
-        for p in 0..ind.cols {
-            assert_eq!(ind.at(s, p), 0.0, "sensor {s}, patch {p}: interreflected coefficient in a black room");
+        for p in 0..r.c_ind.cols {
+            assert_eq!(r.c_ind.at(s, p), 0.0, "sensor {s}, patch {p}: interreflected coefficient in a black room");
+        }
+        // The CFS window's reflected part too: V's direct view is `view::direct_view`'s.
+        for o in 0..r.v[0].cols {
+            assert_eq!(r.v[0].at(s, o), 0.0, "sensor {s}, outgoing patch {o}: reflected V in a black room");
+        }
+    }
+}
+
+/// V's direct view by area (`annual::view::direct_view`): summed over the outgoing patches it
+/// is the window's projected solid angle at the sensor (exact, `reference`), in the CFS's own
+/// basis and in Klems Full alike; the light falls in the patch of the direction toward the
+/// window.
+#[test]
+fn the_direct_view_is_the_windows_projected_solid_angle() {
+    use cfsrad::annual::view;
+    use cfsrad::basis::{KLEMS_FULL, standard};
+    let engine = cfsrad::engine::Engine::ensure().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (model, oct, _) = leso_octrees(d.path(), None);
+    let upper = model.window("upper").unwrap();
+    let frame = upper.frame().unwrap();
+    let (kl, ep) = (standard(KLEMS_FULL), standard(cfsrad::basis::EPFL_5DEG));
+    let sensors = [[1.725, 0.5, 0.8, 0.0, 0.0, 1.0], [1.725, 2.0, 0.8, 0.0, 0.0, 1.0], [0.6, 4.0, 1.5, 0.0, -1.0, 0.0], [3.0, 1.0, 2.5, 0.0, 0.0, -1.0]];
+    let wins = [view::Viewed { window: upper, frame, bases: vec![&kl, &ep] }];
+    let got = view::direct_view(engine, &oct, d.path(), &sensors, &wins, 4096).unwrap();
+    for (s, sen) in sensors.iter().enumerate() {
+        let exact: f64 = upper.room_polygons().iter().map(|p| cfsrad::reference::projected_solid_angle(p, [sen[0], sen[1], sen[2]], [sen[3], sen[4], sen[5]])).sum();
+        for (b, m) in got[0].iter().enumerate() {
+            let sum: f64 = (0..m.cols).map(|o| m.at(s, o) as f64).sum();
+            eprintln!("sensor {s}, basis {b}: direct view {sum:.5}, exact {exact:.5}");
+            assert!((sum - exact).abs() <= 0.005 * exact + 1e-6, "sensor {s}, basis {b}: {sum} vs exact {exact}");
+        }
+        if exact > 0.01 {
+            let c = upper.room_polygons()[0].iter().fold([0.0; 3], |a, v| [a[0] + v[0] / 4.0, a[1] + v[1] / 4.0, a[2] + v[2] / 4.0]);
+            let to = [sen[0] - c[0], sen[1] - c[1], sen[2] - c[2]];
+            let o = kl.patch_of(frame.to_local(to.map(|x| x / cfsrad::mkillum::geometry::norm(to)))).unwrap();
+            assert!(got[0][0].at(s, o) > 0.0, "sensor {s}: nothing in the patch toward the window's centre ({o})");
         }
     }
 }

@@ -98,7 +98,14 @@ fn same_csv(a: &Path, b: &Path) {
     for m in cfsrad::annual::METHODS {
         let f = Path::new(m).join("workplane.csv");
         let (x, y) = (std::fs::read(a.join(&f)), std::fs::read(b.join(&f)));
-        assert!(x.is_ok() && x.as_ref().ok() == y.as_ref().ok(), "{} differs between {} and {}", f.display(), a.display(), b.display());
+        let first = match (&x, &y) {
+            (Ok(x), Ok(y)) => String::from_utf8_lossy(x).lines().zip(String::from_utf8_lossy(y).lines()).enumerate().find(|(_, (p, q))| p != q).map(|(k, (p, q))| {
+                let d: Vec<String> = p.split(',').zip(q.split(',')).enumerate().filter(|(_, (u, v))| u != v).map(|(c, (u, v))| format!("column {c}: {u} | {v}")).collect();
+                format!("line {}: {}", k + 1, d.join(", "))
+            }),
+            _ => None,
+        };
+        assert!(x.is_ok() && x.as_ref().ok() == y.as_ref().ok(), "{} differs between {} and {}: {first:?}", f.display(), a.display(), b.display());
     }
 }
 
@@ -264,7 +271,11 @@ fn study_on_a_one_node_slurm_cluster() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "{err}");
     assert!(err.contains("unit-leso-spring-broken") && err.contains("broken.xml"), "{err}");
-    same_csv(&one, &failing.join("units/leso-spring-good"));
+    // Against the one-process run of the same file: the demo's sample written as XML and read
+    // back is not the in-memory sample to the last bit (a printed value can move by 0.1 lx).
+    let one_good = d.path().join("one-good");
+    one_process(&w1, &one_good, &["--xml", &good.display().to_string()]);
+    same_csv(&one_good, &failing.join("units/leso-spring-good"));
     assert!(failing.join("units/leso-spring-good/annual.json").is_file());
     assert!(!failing.join("units/leso-spring-broken/annual.json").exists());
     assert!(!failing.join("study.csv").exists(), "a summary of a failed study");

@@ -586,7 +586,7 @@ fn the_layer_reflects_indirect_light_as_the_exact_answer() {
     // E = 10 × the wall's projected solid angle there; the BSDF material as a second opinion.
     let d = tempfile::tempdir().unwrap();
     let oct = lit_wall_scenes(d.path());
-    let opts = ["-ab", "1", "-ad", "8192", "-as", "0", "-aa", "0"];
+    let opts = ["-ab", "1", "-ad", "8192", "-as", "0", "-aa", "0", "-lw", "1e-6"];
     for x in [[2.0, 1.5], [1.2, 1.1], [2.8, 1.9], [1.5, 1.8], [2.6, 1.2]] {
         let (org, dir) = ([x[0], 1.0, x[1]], [0.0, -1.0, 0.0]);
         let at = |k: usize| radiance_with(d.path(), &oct[k], org, dir, &opts);

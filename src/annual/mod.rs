@@ -99,8 +99,9 @@ impl Settings {
     /// Bounces: the truth at -ab 6 is within 0.7–1.6 % of -ab 5 on the CFS alone (the
     /// series of room reflections, ρ up to 0.8, has converged); V one deeper (see `v_ab`).
     /// Cost is nearly flat in -ab here (rcontrib's and rtrace's -lw ends the weak paths).
-    /// V at -ad 8192 even for --quick: at 2048 its noise alone gave 6–7 % RMS on the sunny
-    /// check hours (1.7–2.7 % at 8192, docs/annual.md), for 17 s more CPU.
+    /// V at -ad 8192 even for --quick: with its direct view found by ambient rays, 2048 gave
+    /// 6–7 % RMS on the sunny check hours; with it integrated over the window's area
+    /// (`view`), 2048 gives 2.6–4.5 % on the two-CFS model and 8192 2.4–3.0 % (docs/annual.md).
     pub fn new(quick: bool) -> Settings {
         if quick {
             Settings { mf: 1, ab: 6, v_ab: 7, ad: 8192, d_rays: 200, sunny_checks: 3, overcast_checks: 1, truth_samples: 1000, truth_ab: 6, truth_ad: 1024, sensor_block: SENSOR_BLOCK }

@@ -103,14 +103,17 @@ pub fn matrices(
 
 /// `dctimestep V.mtx T.xml D.mtx sky.mtx` → sensor × hour (grey, Radiance units).
 pub fn dctimestep(engine: &Engine, dir: &Path, v: &Mat, xml: &Path, d: &Mat, sky: &Mat) -> anyhow::Result<Mat> {
+    // Its inputs in a directory of this call's own: a plan's jobs share `dir`.
+    let own = tempfile::Builder::new().prefix(".dctimestep-").tempdir_in(dir).with_context(|| format!("a temporary directory in {}", dir.display()))?;
     for (name, m) in [("V.mtx", v), ("D.mtx", d), ("sky.mtx", sky)] {
-        write_matrix(&dir.join(name), m)?;
+        write_matrix(&own.path().join(name), m)?;
     }
+    let xml = std::path::absolute(xml).unwrap_or_else(|_| xml.to_path_buf());
     let out = Run::new(engine, "dctimestep")
         .args(["-od", "V.mtx"])
-        .arg(xml)
+        .arg(&xml)
         .args(["D.mtx", "sky.mtx"])
-        .cwd(dir)
+        .cwd(own.path())
         .search(dir)
         .output(None)
         .context("dctimestep")?;
