@@ -69,9 +69,15 @@ fn lamp_on_window(x: [f64; 3]) -> f64 {
 /// The exact one-bounce answer at a sensor: ∫ (ρ/π) E_lamp(x) cosθ_w cosθ_s / r² dA over the
 /// window (midpoint grid of 400 × 200 cells, converged to 1e-5 here).
 fn reflected_exact(p: [f64; 3], n: [f64; 3]) -> f64 {
-    let (nu, nv) = (400, 200);
+    one_bounce(p, n, (400, 200), lamp_on_window)
+}
+
+/// ∫ (ρ/π) E(x) cosθ_w cosθ_s / r² dA over the window (x 1..3, z 1..2 at y = 0, facing +y)
+/// for the irradiance `e` on it, a midpoint grid of `cells`.
+fn one_bounce(p: [f64; 3], n: [f64; 3], cells: (usize, usize), e: impl Fn([f64; 3]) -> f64) -> f64 {
+    let (nu, nv) = cells;
     let da = 2.0 / (nu * nv) as f64;
-    let mut e = 0.0;
+    let mut sum = 0.0;
     for i in 0..nu {
         for j in 0..nv {
             let x = [1.0 + 2.0 * (i as f64 + 0.5) / nu as f64, 0.0, 1.0 + (j as f64 + 0.5) / nv as f64];
@@ -79,11 +85,11 @@ fn reflected_exact(p: [f64; 3], n: [f64; 3]) -> f64 {
             let r2 = cm::dot(d, d);
             let (cw, cs) = (d[1] / r2.sqrt(), -cm::dot(d, n) / r2.sqrt());
             if cw > 0.0 && cs > 0.0 {
-                e += RHO / PI * lamp_on_window(x) * cw * cs / r2 * da;
+                sum += RHO / PI * e(x) * cw * cs / r2 * da;
             }
         }
     }
-    e
+    sum
 }
 
 /// The window's own (transmitted) light at a sensor: a Lambertian emitter of τ/2 (a vertical
@@ -431,23 +437,8 @@ fn lit_wall_sensors_correlated_and_uncorrelated() {
     }
 }
 
-/// The exact one-bounce light of the lit wall reflected by a Lambertian window (ρ) at a sensor:
-/// ∫ (ρ/π) E_wall(x) cosθ_w cosθ_s / r² dA over the window (midpoint grid, 200 × 100 cells).
+/// The exact one-bounce light of the lit wall reflected by a Lambertian window (ρ) at a sensor
+/// (midpoint grid, 200 × 100 cells).
 fn lit_wall_exact(p: [f64; 3], n: [f64; 3]) -> f64 {
-    let (nu, nv) = (200, 100);
-    let da = 2.0 / (nu * nv) as f64;
-    let mut e = 0.0;
-    for i in 0..nu {
-        for j in 0..nv {
-            let x = [1.0 + 2.0 * (i as f64 + 0.5) / nu as f64, 0.0, 1.0 + (j as f64 + 0.5) / nv as f64];
-            let ew = 10.0 * cfsrad::reference::projected_solid_angle(&LIT_WALL_POLY, x, [0.0, 1.0, 0.0]);
-            let d = [p[0] - x[0], p[1] - x[1], p[2] - x[2]];
-            let r2 = cm::dot(d, d);
-            let (cw, cs) = (d[1] / r2.sqrt(), -cm::dot(d, n) / r2.sqrt());
-            if cw > 0.0 && cs > 0.0 {
-                e += RHO / PI * ew * cw * cs / r2 * da;
-            }
-        }
-    }
-    e
+    one_bounce(p, n, (200, 100), |x| 10.0 * cfsrad::reference::projected_solid_angle(&LIT_WALL_POLY, x, [0.0, 1.0, 0.0]))
 }
