@@ -178,7 +178,8 @@ pub fn sensor_views(ctx: &Ctx, oct: &Octrees, rows: &[&Basis], block: Range<usiz
     // the plain glazing's sky coefficients at `-ab ab` (the truth's sky is a glow too); V's
     // direct view by area (own rows and Klems Full, for five-phase); the reflected part in
     // two halves of the explicit rays (which also give the plain glazing's sky split).
-    ctx.ran(3);
+    // rcontrib: the -I+ run, and two per half of the explicit rays.
+    ctx.ran(5);
     let (sm, direct, halves) = std::thread::scope(|sc| {
         let sm = sc.spawn(|| dc::sensor_matrices(e, dcoct, cwd, sen, &[], st.mf, st.ab, st.ad));
         let direct = sc.spawn(|| view::direct_view(e, dcoct, cwd, sen, &viewed, k));
