@@ -11,11 +11,16 @@ use cfsrad::annual::weather::{self, fetch};
 /// `days`, with DHI before DNI and extra columns, as a column-by-name reader must take it.
 /// Clear days: DNI 800, DHI 100 W/m² from 06:00 to 20:00.
 fn tmy3(days: &[(u32, u32)]) -> String {
+    tmy3_with(days, 800, 100)
+}
+
+/// The same with other irradiances (direct normal, diffuse horizontal) from 06:00 to 20:00.
+fn tmy3_with(days: &[(u32, u32)], direct: u32, diffuse: u32) -> String {
     let mut t = String::from("723170,\"GREENSBORO PIEDMONT TRIAD INT\",NC,-5.0,36.100,-79.950,273\n");
     t.push_str("Date (MM/DD/YYYY),Time (HH:MM),ETR (W/m^2),GHI (W/m^2),GHI source,DHI (W/m^2),DHI source,DNI (W/m^2),Dry-bulb (C)\n");
     for &(m, d) in days {
         for h in 1..=24 {
-            let (dn, dh) = if (7..=20).contains(&h) { (800, 100) } else { (0, 0) };
+            let (dn, dh) = if (7..=20).contains(&h) { (direct, diffuse) } else { (0, 0) };
             let _ = writeln!(t, "{m:02}/{d:02}/1988,{h:02}:00,0,0,1,{dh},1,{dn},20.0");
         }
     }
@@ -73,6 +78,47 @@ fn tmy3_signs_put_the_sun_where_it_is() {
     // Hour angles ≈ 12.9° and 2.1°: east-west components in that ratio (within ±40 %).
     let ratio = before[0] / -after[0];
     assert!((3.6..8.5).contains(&ratio), "solar noon near 12:21, not 12:00: ratio {ratio}");
+}
+
+/// The annual methods take each hour's sun from gendaymtx's `-D` file (one run for the year);
+/// the check hours' truth takes it from gendaylit. The two must put the same sun in the same
+/// place: every hour, both see a sun or neither does, in the same direction, and with the
+/// same radiance — to 0.1 % above 5° of altitude (gendaymtx prints four digits); the two part
+/// only for a sun within a few degrees of the horizon (9 % at 1.3°, 2 % at worst on a TMY3
+/// year, docs/annual.md). The irradiances are moderate: with 800 W/m² of
+/// direct light at 7° of altitude gendaylit leaves the Perez model's range and prints a dark
+/// "error sky" (no sun), where gendaymtx warns and keeps the sun its `-d` matrix holds.
+#[test]
+fn gendaymtx_suns_are_gendaylits_suns() {
+    let engine = cfsrad::engine::Engine::ensure().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let w = weather::read(&write(d.path(), "g.csv", &tmy3_with(&[(1, 29), (3, 21), (6, 21), (12, 31)], 300, 100))).unwrap();
+    let wea = write(d.path(), "g.wea", &weather::wea_text(&w));
+    let (m, suns) = cfsrad::annual::sky::sun_matrix_and_suns(engine, &wea, 1, &w, 0.0, d.path()).unwrap();
+    assert_eq!((m.hours, suns.len()), (w.hours.len(), w.hours.len()));
+    let mut up = 0;
+    for (h, s) in w.hours.iter().zip(&suns) {
+        let lit = cfsrad::annual::sky::gendaylit(engine, &w.site, h).unwrap().as_deref().and_then(cfsrad::annual::sky::parse_sun);
+        let at = format!("{}/{} {}h", h.month, h.day, h.hour);
+        match (s, lit) {
+            (None, None) => {}
+            (Some(a), Some(b)) => {
+                up += 1;
+                let off = (0..3).map(|i| (a.dir[i] - b.dir[i]).abs()).fold(0.0, f64::max);
+                assert!(off < 1e-5, "{at}: direction {:?} against gendaylit's {:?}", a.dir, b.dir);
+                let tol = if b.dir[2] > 5f64.to_radians().sin() { 0.001 } else { 0.12 };
+                assert!((a.radiance / b.radiance - 1.0).abs() < tol, "{at}: radiance {} against gendaylit's {}", a.radiance, b.radiance);
+                assert!((a.solid_angle / b.solid_angle - 1.0).abs() < 1e-6, "{at}");
+            }
+            (a, b) => panic!("{at}: gendaymtx's sun {a:?}, gendaylit's {b:?}"),
+        }
+    }
+    assert!(up > 40, "{up} hours with a sun");
+    // A sun file naming a minute that is no hour of the weather is refused, with its line.
+    let e = cfsrad::annual::sky::suns_of_file("void light solar31\n0\n0\n3 1 1 1\n\nsolar31 source sun31\n0\n0\n4 0 0 1 0.533\n", "suns.rad", &w.hours)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("suns.rad line 6") && e.contains("solar31"), "{e}");
 }
 
 #[test]

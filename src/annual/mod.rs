@@ -271,7 +271,7 @@ pub fn finish(s: &Session, sh: pipeline::Shared, truth: Option<Vec<truth::TruthH
     let v = output::json(ctx, loaded, w, &years, &costs, &checks, json!({
         "settings": st, "quick": opts.quick, "speed": speed, "sun_sweep": sweep, "variants": variants,
         "rcontrib_runs": runs_first,
-        "shared": { "wall_s": sh.cost.wall_s, "cpu_s": sh.cost.cpu_s, "what": "gendaymtx, gendaylit per hour, the sensor runs (V of every CFS window, the plain glazing's coefficients) (counted in every method)" },
+        "shared": { "wall_s": sh.cost.wall_s, "cpu_s": sh.cost.cpu_s, "what": "gendaymtx (skies and each hour's sun), the sensor runs (V of every CFS window, the plain glazing's coefficients) (counted in every method)" },
         "first": first,
         "total": { "wall_s": wall, "cpu_s": cpu },
     }))?;

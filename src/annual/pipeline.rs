@@ -109,7 +109,7 @@ pub fn shared(ctx: &Ctx, w: &super::weather::Weather, cfs: &[Cfs]) -> anyhow::Re
     let bases = bases_of(cfs);
     let rows: Vec<&Basis> = bases.iter().map(|b| b.0.as_ref()).collect();
     let blocks = stages::sensor_blocks(ctx.sensors.len(), ctx.st.sensor_block);
-    // The skies (gendaylit per hour) beside the sensor runs that need no sun.
+    // The skies (two gendaymtx runs) beside the sensor runs that need no sun.
     let (skies, views) = std::thread::scope(|sc| {
         let skies = sc.spawn(|| stages::skies(ctx, w));
         let views: anyhow::Result<Vec<_>> = blocks.iter().map(|b| stages::sensor_views(ctx, &oct, &rows, b.clone())).collect();

@@ -1,6 +1,7 @@
 //! Weather → skies, by upstream programs: gendaymtx for the Reinhart sky vectors (sky
-//! alone, and the sun alone spread over patches for the methods that need it), gendaylit for
-//! the sun's true position and radiance in each hour.
+//! alone, and the sun alone spread over patches for the methods that need it) and, in the
+//! same run, the sun's true position and radiance in each hour; gendaylit for the one-hour
+//! skies of the check hours and sweeps.
 
 use std::path::Path;
 
@@ -35,13 +36,16 @@ pub fn gendaymtx(engine: &Engine, wea: &Path, mf: u32, part: Option<&str>, hours
 /// The same with the sky turned `rotation` degrees about the zenith (gendaymtx's `-r`: the
 /// model's +Y is `rotation` degrees clockwise from north, seen from above).
 pub fn gendaymtx_rotated(engine: &Engine, wea: &Path, mf: u32, part: Option<&str>, hours: usize, rotation: f64) -> anyhow::Result<SkyMatrix> {
+    let extra: Vec<String> = part.into_iter().map(String::from).collect();
+    run_gendaymtx(engine, wea, mf, &extra, hours, rotation)
+}
+
+fn run_gendaymtx(engine: &Engine, wea: &Path, mf: u32, extra: &[String], hours: usize, rotation: f64) -> anyhow::Result<SkyMatrix> {
     let mut r = Run::new(engine, "gendaymtx").args(["-h", "-of", "-O0", "-m"]).arg(mf.to_string());
     if rotation != 0.0 {
         r = r.arg("-r").arg(rotation.to_string());
     }
-    if let Some(p) = part {
-        r = r.arg(p);
-    }
+    r = r.args(extra);
     let out = r.arg(wea).output(None)?;
     let patches = reinhart_patches(mf);
     let n = patches * hours * 3;
@@ -123,37 +127,52 @@ pub fn parse_sun(text: &str) -> Option<Sun> {
     })
 }
 
-/// One thread's suns: (hour, its sun).
-type HourSuns = anyhow::Result<Vec<(usize, Option<Sun>)>>;
+/// The sun matrix (`-d`: the sun alone spread over its patches) and, from the same
+/// gendaymtx run's `-D` file, each hour's sun at its true position (None at night or with no
+/// direct light) — one process for the year where gendaylit needs one per hour. Both are
+/// turned by `rotation` (gendaymtx turns its suns as [`Site::to_model`] does). gendaymtx and
+/// gendaylit share Radiance's Perez model: their suns agree to 0.1 % in radiance (2 % in the
+/// hour of sunrise) and exactly in direction (docs/annual.md).
+pub fn sun_matrix_and_suns(engine: &Engine, wea: &Path, mf: u32, w: &Weather, rotation: f64, dir: &Path) -> anyhow::Result<(SkyMatrix, Vec<Option<Sun>>)> {
+    let file = dir.join("suns.rad");
+    let extra = ["-d".to_string(), "-D".into(), file.display().to_string()];
+    let m = run_gendaymtx(engine, wea, mf, &extra, w.hours.len(), rotation)?;
+    let text = std::fs::read_to_string(&file).with_context(|| format!("gendaymtx's sun file {}", file.display()))?;
+    let suns = suns_of_file(&text, &file.display().to_string(), &w.hours)?;
+    Ok((m, suns))
+}
 
-/// The sun of every hour (None at night or with no direct light), gendaylit run on two
-/// threads.
-pub fn suns(engine: &Engine, w: &Weather) -> anyhow::Result<Vec<Option<Sun>>> {
-    let idx: Vec<usize> = (0..w.hours.len()).filter(|&k| w.hours[k].direct_normal > 0.0).collect();
-    let mut out = vec![None; w.hours.len()];
-    let chunks: Vec<&[usize]> = idx.chunks(idx.len().div_ceil(2).max(1)).collect();
-    let results: Vec<HourSuns> = std::thread::scope(|sc| {
-        let hs: Vec<_> = chunks
-            .iter()
-            .map(|ch| {
-                sc.spawn(move || -> anyhow::Result<Vec<(usize, Option<Sun>)>> {
-                    let mut v = Vec::with_capacity(ch.len());
-                    for &k in ch.iter() {
-                        crate::interrupt::check()?;
-                        let h = &w.hours[k];
-                        let t = gendaylit(engine, &w.site, h)
-                            .with_context(|| format!("gendaylit for {}/{} hour {}", h.month, h.day, h.hour))?;
-                        v.push((k, t.as_deref().and_then(parse_sun)));
-                    }
-                    Ok(v)
-                })
-            })
-            .collect();
-        hs.into_iter().map(|h| h.join().expect("gendaylit thread")).collect()
-    });
-    for r in results {
-        for (k, s) in r? {
-            out[k] = s;
+/// gendaymtx's minute of the (non-leap) year for an hour, as it numbers its `solarN` suns.
+fn minute_of_year(h: &Hour) -> i64 {
+    const BEFORE: [i64; 12] = [0, 31, 59, 90, 120, 151, 181, 212, 243, 273, 304, 334];
+    let m = (h.month.clamp(1, 12) - 1) as usize;
+    (BEFORE[m] + h.day as i64 - 1) * 1440 + (h.time * 60.0).round() as i64
+}
+
+/// The suns of a gendaymtx `-D` file by hour: `void light solarN` (its radiance) and
+/// `solarN source sunN` (its direction), N the hour's minute of the year.
+pub fn suns_of_file(text: &str, source: &str, hours: &[Hour]) -> anyhow::Result<Vec<Option<Sun>>> {
+    let prims = crate::reference::sky::primitives(text, source)?;
+    let by_minute: std::collections::HashMap<i64, usize> = hours.iter().enumerate().map(|(k, h)| (minute_of_year(h), k)).collect();
+    let mut out = vec![None; hours.len()];
+    let mut radiance = std::collections::HashMap::new();
+    for p in &prims {
+        match (p.ptype.as_str(), p.reals.as_slice()) {
+            ("light", [r, g, b]) => {
+                radiance.insert(p.name.as_str(), 0.265 * r + 0.670 * g + 0.065 * b);
+            }
+            ("source", [x, y, z, angle]) => {
+                let hour = p.modifier.strip_prefix("solar").and_then(|n| n.parse::<i64>().ok()).and_then(|n| by_minute.get(&n));
+                let (Some(&k), Some(&rad)) = (hour, radiance.get(p.modifier.as_str())) else {
+                    bail!("{source} line {}: sun '{}' is no hour of the weather (gendaymtx names its suns solar<minute of the year>)", p.line, p.modifier);
+                };
+                let n = (x * x + y * y + z * z).sqrt();
+                if rad > 0.0 && n > 0.0 && *z > 0.0 {
+                    let solid_angle = 2.0 * std::f64::consts::PI * (1.0 - (angle / 2.0).to_radians().cos());
+                    out[k] = Some(Sun { dir: [x / n, y / n, z / n], radiance: rad, solid_angle });
+                }
+            }
+            _ => {}
         }
     }
     Ok(out)

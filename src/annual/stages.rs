@@ -71,9 +71,7 @@ pub fn skies(ctx: &Ctx, w: &Weather) -> anyhow::Result<Skies> {
     write(&wea, &super::weather::wea_text(w))?;
     let rot = ctx.model.site.rotation;
     let s = sky::gendaymtx_rotated(ctx.engine, &wea, ctx.st.mf, Some("-s"), nh, rot)?;
-    let d = sky::gendaymtx_rotated(ctx.engine, &wea, ctx.st.mf, Some("-d"), nh, rot)?;
-    let site = &ctx.model.site;
-    let suns = sky::suns(ctx.engine, w)?.into_iter().map(|s| s.map(|s| Sun { dir: site.to_model(s.dir), ..s })).collect();
+    let (d, suns) = sky::sun_matrix_and_suns(ctx.engine, &wea, ctx.st.mf, w, rot, &ctx.work)?;
     let (np, to_mat) = (s.patches, |v: Vec<f32>| Mat { rows: s.patches, cols: nh, v });
     let skies = Skies { s: to_mat(s.values), d: Mat { rows: np, cols: nh, v: d.values }, suns };
     threephase::write_matrix(&ctx.work.join("sky_s.mtx"), &skies.s)?;

@@ -185,17 +185,18 @@ fn unit(v: V3) -> V3 {
     [v[0] / n, v[1] / n, v[2] / n]
 }
 
-struct Prim {
-    modifier: String,
-    ptype: String,
-    name: String,
-    strings: Vec<String>,
-    reals: Vec<f64>,
-    line: usize,
+/// One Radiance primitive as read from a scene text (integer arguments skipped).
+pub(crate) struct Prim {
+    pub modifier: String,
+    pub ptype: String,
+    pub name: String,
+    pub strings: Vec<String>,
+    pub reals: Vec<f64>,
+    pub line: usize,
 }
 
 /// Radiance primitives of a scene text (comments and `!` commands skipped).
-fn primitives(text: &str, source: &str) -> Result<Vec<Prim>, Error> {
+pub(crate) fn primitives(text: &str, source: &str) -> Result<Vec<Prim>, Error> {
     let mut toks: Vec<(usize, &str)> = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let t = line.trim_start();
