@@ -84,8 +84,8 @@ fn tmy3_signs_put_the_sun_where_it_is() {
 /// the check hours' truth takes it from gendaylit. The two must put the same sun in the same
 /// place: every hour, both see a sun or neither does, in the same direction, and with the
 /// same radiance — to 0.1 % above 5° of altitude (gendaymtx prints four digits); the two part
-/// only for a sun within a few degrees of the horizon (9 % at 1.3°, 2 % at worst on a TMY3
-/// year, docs/annual.md). The irradiances are moderate: with 800 W/m² of
+/// only for a sun within a few degrees of the horizon or a very faint one (9 % at 1.3° here;
+/// on a TMY3 year 0.006 % summed, 15 % in one hour of 5 W/m², docs/annual.md). The irradiances are moderate: with 800 W/m² of
 /// direct light at 7° of altitude gendaylit leaves the Perez model's range and prints a dark
 /// "error sky" (no sun), where gendaymtx warns and keeps the sun its `-d` matrix holds.
 #[test]

@@ -63,7 +63,7 @@ def main():
     mtx = gendaymtx_suns(bin_, wea)
     rows = [l.split() for l in lines[6:] if l.strip()]
     n = only_mtx = only_lit = 0
-    worst_dir, ratios = 0.0, []
+    worst_dir, ratios, sum_a, sum_b = 0.0, [], 0.0, 0.0
     for r in [r for r in rows if float(r[3]) > 0][::step]:
         mo, d, t, dn, dh = int(r[0]), int(r[1]), float(r[2]), float(r[3]), float(r[4])
         a = mtx.get((BEFORE[mo - 1] + d - 1) * 1440 + round(t * 60))
@@ -75,14 +75,16 @@ def main():
             only_lit += 1
         elif a and b:
             worst_dir = max(worst_dir, max(abs(x - y) for x, y in zip(a[1], b[1])))
-            ratios.append((abs(a[0] / b[0] - 1), mo, d, t, math.degrees(math.asin(b[1][2]))))
+            ratios.append((abs(a[0] / b[0] - 1), mo, d, t, math.degrees(math.asin(b[1][2])), dn))
+            sum_a, sum_b = sum_a + a[0], sum_b + b[0]
     ratios.sort(reverse=True)
     print(f"hours compared {n}: a sun in gendaymtx only {only_mtx}, in gendaylit only {only_lit}")
     print(f"largest direction component difference {worst_dir:.1e}")
     within = sum(1 for r in ratios if r[0] <= 0.001)
     print(f"radiance within 0.1 %: {within} of {len(ratios)}; largest differences:")
-    for e, mo, d, t, alt in ratios[:5]:
-        print(f"  {mo}/{d} {t:.1f}h altitude {alt:.1f}°: {100 * e:.2f} %")
+    for e, mo, d, t, alt, dn in ratios[:5]:
+        print(f"  {mo}/{d} {t:.1f}h altitude {alt:.1f}°, direct normal {dn:g} W/m²: {100 * e:.2f} %")
+    print(f"the suns' radiance summed over these hours: gendaymtx / gendaylit = {sum_a / sum_b:.5f}")
 
 
 if __name__ == "__main__":
