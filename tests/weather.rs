@@ -119,6 +119,14 @@ fn gendaymtx_suns_are_gendaylits_suns() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("suns.rad line 6") && e.contains("solar31"), "{e}");
+    // Matched in the weather's order: a leap day shares its minutes with 1 March (gendaymtx
+    // numbers a non-leap year), and a time that is no whole minute may be rounded either way.
+    let hour = |month, day, time| weather::Hour { month, day, hour: 13, time, direct_normal: 800.0, diffuse_horizontal: 100.0 };
+    let hours = [hour(2, 29, 12.5), hour(3, 1, 12.5), hour(3, 2, 10.333)];
+    let sun = |n: i64, r: f64| format!("void light solar{n} 0 0 3 {r} {r} {r}\nsolar{n} source sun{n} 0 0 4 0 0.6 0.8 0.533\n");
+    let text = [sun(59 * 1440 + 750, 1.0), sun(59 * 1440 + 750, 2.0), sun(60 * 1440 + 619, 3.0)].concat();
+    let got: Vec<f64> = cfsrad::annual::sky::suns_of_file(&text, "s.rad", &hours).unwrap().iter().map(|s| s.unwrap().radiance).collect();
+    assert!(got.iter().zip([1.0, 2.0, 3.0]).all(|(g, w)| (g - w).abs() < 1e-12), "{got:?}");
 }
 
 #[test]

@@ -150,26 +150,31 @@ fn minute_of_year(h: &Hour) -> i64 {
 }
 
 /// The suns of a gendaymtx `-D` file by hour: `void light solarN` (its radiance) and
-/// `solarN source sunN` (its direction), N the hour's minute of the year.
+/// `solarN source sunN` (its direction), N the hour's minute of the year. gendaymtx writes
+/// them in the weather's order, so they are matched in order (a leap day shares its minutes
+/// with 1 March; a minute off by one is a rounded time).
 pub fn suns_of_file(text: &str, source: &str, hours: &[Hour]) -> anyhow::Result<Vec<Option<Sun>>> {
     let prims = crate::reference::sky::primitives(text, source)?;
-    let by_minute: std::collections::HashMap<i64, usize> = hours.iter().enumerate().map(|(k, h)| (minute_of_year(h), k)).collect();
+    let minutes: Vec<i64> = hours.iter().map(minute_of_year).collect();
     let mut out = vec![None; hours.len()];
     let mut radiance = std::collections::HashMap::new();
+    let mut next = 0;
     for p in &prims {
         match (p.ptype.as_str(), p.reals.as_slice()) {
             ("light", [r, g, b]) => {
                 radiance.insert(p.name.as_str(), 0.265 * r + 0.670 * g + 0.065 * b);
             }
             ("source", [x, y, z, angle]) => {
-                let hour = p.modifier.strip_prefix("solar").and_then(|n| n.parse::<i64>().ok()).and_then(|n| by_minute.get(&n));
-                let (Some(&k), Some(&rad)) = (hour, radiance.get(p.modifier.as_str())) else {
-                    bail!("{source} line {}: sun '{}' is no hour of the weather (gendaymtx names its suns solar<minute of the year>)", p.line, p.modifier);
+                let n = p.modifier.strip_prefix("solar").and_then(|n| n.parse::<i64>().ok());
+                let k = n.and_then(|n| (next..hours.len()).find(|&k| (minutes[k] - n).abs() <= 1));
+                let (Some(k), Some(&rad)) = (k, radiance.get(p.modifier.as_str())) else {
+                    bail!("{source} line {}: sun '{}' is no hour of the weather after hour {next} (gendaymtx names its suns solar<minute of the year>, in the weather's order)", p.line, p.modifier);
                 };
-                let n = (x * x + y * y + z * z).sqrt();
-                if rad > 0.0 && n > 0.0 && *z > 0.0 {
+                next = k + 1;
+                let len = (x * x + y * y + z * z).sqrt();
+                if rad > 0.0 && len > 0.0 && *z > 0.0 {
                     let solid_angle = 2.0 * std::f64::consts::PI * (1.0 - (angle / 2.0).to_radians().cos());
-                    out[k] = Some(Sun { dir: [x / n, y / n, z / n], radiance: rad, solid_angle });
+                    out[k] = Some(Sun { dir: [x / len, y / len, z / len], radiance: rad, solid_angle });
                 }
             }
             _ => {}
