@@ -83,11 +83,14 @@ pub struct CostRow {
 
 /// rpict with `-t` (its report, on standard error, gives the rays traced); the picture and
 /// the ray count of the last report.
-fn rpict_counted(engine: &Engine, built: &crate::scene::Built, x: u32, o: &crate::radiance::RenderOptions, out: &Path) -> anyhow::Result<(Picture, Option<u64>)> {
+fn rpict_counted(engine: &Engine, built: &crate::scene::Built, x: u32, o: &crate::radiance::RenderOptions, more: &[String], out: &Path) -> anyhow::Result<(Picture, Option<u64>)> {
     let r = Rpict::new(&built.octree, crate::demo::view(), x, x).options(o.clone());
     let extra: Vec<&Path> = built.search.iter().map(PathBuf::as_path).collect();
     let mut args = vec!["-t".to_string(), "3600".to_string()];
     args.extend(r.args());
+    // rpict takes the last of a repeated option: the study's extra options win.
+    let at = args.len() - 1;
+    args.splice(at..at, more.iter().cloned());
     let o = engine.command_with("rpict", &extra).args(&args).current_dir(&built.dir).output()?;
     anyhow::ensure!(o.status.success(), "rpict: {}", String::from_utf8_lossy(&o.stderr));
     crate::fsutil::write_bytes_atomic(out, &o.stdout)?;
@@ -97,9 +100,18 @@ fn rpict_counted(engine: &Engine, built: &crate::scene::Built, x: u32, o: &crate
     Ok((Picture::read(out)?, rays))
 }
 
+/// Which of the user settings a costs study renders, and rpict options added to each render
+/// (e.g. `-ds 0.5 -dt 0.2`: how the direct calculation's settings move time and error).
+#[derive(Debug, Clone, Default)]
+pub struct CostOptions {
+    /// Index into [`user_settings`] (0 cheap, 1 user); None: both.
+    pub setting: Option<usize>,
+    pub rpict: Vec<String>,
+}
+
 /// The costs study of one scene: the methods at the user settings, and the scene with the
 /// CFS left out.
-pub fn run_costs(out: &Path, scene: &str, x: usize, h: f64) -> anyhow::Result<Vec<CostRow>> {
+pub fn run_costs(out: &Path, scene: &str, x: usize, h: f64, opts: &CostOptions) -> anyhow::Result<Vec<CostRow>> {
     std::fs::create_dir_all(out)?;
     let out = out.canonicalize()?;
     let engine = Engine::ensure()?;
@@ -126,13 +138,15 @@ pub fn run_costs(out: &Path, scene: &str, x: usize, h: f64) -> anyhow::Result<Ve
     for (method, s) in &methods {
         let dir = work.join(method.key());
         let prep = methods::prepare(&ctx, &spec, method, *s, &dir)?;
-        for (label, mut o) in user_settings() {
+        let settings = user_settings().into_iter().enumerate().filter(|(k, _)| opts.setting.is_none_or(|s| s == *k));
+        for (_, (label, mut o)) in settings {
+            let label = if opts.rpict.is_empty() { label } else { format!("{label} {}", opts.rpict.join(" ")) };
             if matches!(method, Method::BsdfMaterial) {
                 o.ab = o.ab.map(|ab| spec.bsdf_ab(ab));
             }
             let hdr = dir.join("view.hdr");
             let c0 = metrics::cpu_seconds();
-            let (pic, rays) = rpict_counted(engine, &prep.built, x as u32, &o, &hdr)?;
+            let (pic, rays) = rpict_counted(engine, &prep.built, x as u32, &o, &opts.rpict, &hdr)?;
             let cpu = metrics::cpu_seconds() - c0;
             if exact.is_none() {
                 let (p, _) = reference_picture(&sol, &view, pic.width, pic.height, 3)?;
