@@ -131,8 +131,9 @@ pub fn parse_sun(text: &str) -> Option<Sun> {
 /// gendaymtx run's `-D` file, each hour's sun at its true position (None at night or with no
 /// direct light) — one process for the year where gendaylit needs one per hour. Both are
 /// turned by `rotation` (gendaymtx turns its suns as [`Site::to_model`] does). gendaymtx and
-/// gendaylit share Radiance's Perez model: their suns agree to 0.1 % in radiance (2 % in the
-/// hour of sunrise) and exactly in direction (docs/annual.md).
+/// gendaylit share Radiance's Perez model: their suns agree in direction, and in radiance to
+/// 0.1 % in most hours, a few % near the horizon, 0.006 % summed over a TMY3 year
+/// (docs/annual.md).
 pub fn sun_matrix_and_suns(engine: &Engine, wea: &Path, mf: u32, w: &Weather, rotation: f64, dir: &Path) -> anyhow::Result<(SkyMatrix, Vec<Option<Sun>>)> {
     let file = dir.join("suns.rad");
     let extra = ["-d".to_string(), "-D".into(), file.display().to_string()];
@@ -173,7 +174,7 @@ pub fn suns_of_file(text: &str, source: &str, hours: &[Hour]) -> anyhow::Result<
                 next = k + 1;
                 let len = (x * x + y * y + z * z).sqrt();
                 if rad > 0.0 && len > 0.0 && *z > 0.0 {
-                    let solid_angle = 2.0 * std::f64::consts::PI * (1.0 - (angle / 2.0).to_radians().cos());
+                    let solid_angle = crate::radiance::gensky::SolarSource { rgb: [rad; 3], dir: [*x, *y, *z], angle: *angle }.solid_angle();
                     out[k] = Some(Sun { dir: [x / len, y / len, z / len], radiance: rad, solid_angle });
                 }
             }
