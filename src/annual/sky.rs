@@ -136,6 +136,8 @@ pub fn parse_sun(text: &str) -> Option<Sun> {
 /// (docs/annual.md).
 pub fn sun_matrix_and_suns(engine: &Engine, wea: &Path, mf: u32, w: &Weather, rotation: f64, dir: &Path) -> anyhow::Result<(SkyMatrix, Vec<Option<Sun>>)> {
     let file = dir.join("suns.rad");
+    // A file left by an earlier run must not stand in for this one's.
+    let _ = std::fs::remove_file(&file);
     let extra = ["-d".to_string(), "-D".into(), file.display().to_string()];
     let m = run_gendaymtx(engine, wea, mf, &extra, w.hours.len(), rotation)?;
     let text = std::fs::read_to_string(&file).with_context(|| format!("gendaymtx's sun file {}", file.display()))?;
