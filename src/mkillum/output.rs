@@ -82,67 +82,52 @@ pub fn cal_name(b: &Basis) -> String {
 
 /// Our own function file (not upstream's illum.cal): `cf_out` is the index of the patch of the
 /// basis that holds the emitted direction, in the frame given as the nine real arguments.
+/// The renderer evaluates it for every shadow ray that reaches the source, so the lookup is
+/// a tree of comparisons with the basis's constants inlined: calc's `select` and a recursive
+/// band search made it 4.8× slower (rcalc on 400 000 directions, EPFL 5°: 2.55 against 0.53 µs each).
 pub fn cal_text(b: &Basis) -> String {
     let bands = b.bands();
-    let list = |f: &dyn Fn(usize) -> String| (0..bands.len()).map(f).collect::<Vec<_>>().join(", ");
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{{ cfsrad mkillum: patch index of a direction in the angle basis"
-    );
+    let _ = writeln!(s, "{{ cfsrad mkillum: patch index of a direction in the angle basis");
     let _ = writeln!(s, "  \"{}\" ({} patches).", b.name(), b.len());
-    let _ = writeln!(
-        s,
-        "  cf_patch(x,y,z) takes a direction in the BSDF frame (z = surface normal);"
-    );
-    let _ = writeln!(
-        s,
-        "  cf_out is the emitted direction -D in the frame A1..A3 (x), A4..A6 (y),"
-    );
-    let _ = writeln!(
-        s,
-        "  A7..A9 (z). Bands: theta in [tmin(b), tmin(b+1)), patch k of a band"
-    );
-    let _ = writeln!(s, "  centred on phi = 360*k/n. }}");
+    let _ = writeln!(s, "  cf_patch(x,y,z) takes a direction in the BSDF frame (z = surface normal);");
+    let _ = writeln!(s, "  cf_out is the emitted direction -D in the frame A1..A3 (x), A4..A6 (y),");
+    let _ = writeln!(s, "  A7..A9 (z). Bands: theta in [tmin, tmax), patch k of a band centred on");
+    let _ = writeln!(s, "  phi = 360*k/n. }}");
     let _ = writeln!(s, "cf_pos(v) = if(v, v, 0);");
-    let _ = writeln!(s, "cf_nb = {};", bands.len());
-    let mut tmins: Vec<String> = bands.iter().map(|x| format!("{}", x.tmin)).collect();
-    tmins.push("90".into());
-    let _ = writeln!(s, "cf_tmin(b) = select(b, {});", tmins.join(", "));
-    let _ = writeln!(
-        s,
-        "cf_nphi(b) = select(b, {});",
-        list(&|k| bands[k].nphis.to_string())
-    );
-    let _ = writeln!(
-        s,
-        "cf_first(b) = select(b, {});",
-        list(&|k| bands[k].first.to_string())
-    );
-    let _ = writeln!(
-        s,
-        "cf_band(t, b) = if(b - cf_nb + .5, cf_nb, if(cf_tmin(b + 1) - t, b, cf_band(t, b + 1)));"
-    );
     let _ = writeln!(s, "cf_deg(a) = a * 180 / 3.14159265358979323846;");
     let _ = writeln!(s, "cf_clamp(c) = if(c - 1, 1, if(-1 - c, -1, c));");
+    let _ = writeln!(s, "cf_k(a, n) = a - floor(a / n) * n;");
+    let _ = writeln!(s, "cf_pt(t, p) = {};", band_tree(bands, 0, bands.len() - 1));
     let _ = writeln!(
         s,
-        "cf_theta(x, y, z) = cf_deg(acos(cf_clamp(z / sqrt(x*x + y*y + z*z))));"
-    );
-    let _ = writeln!(s, "cf_wrap(p) = if(-p, p + 360, p);");
-    let _ = writeln!(s, "cf_phi(x, y) = cf_wrap(cf_deg(atan2(y, x)));");
-    let _ = writeln!(s, "cf_fmod(a, n) = a - floor(a / n) * n;");
-    let _ = writeln!(s, "cf_k(p, n) = cf_fmod(floor(p * n / 360 + .5), n);");
-    let _ = writeln!(s, "cf_patch2(p, b) = cf_first(b) + cf_k(p, cf_nphi(b));");
-    let _ = writeln!(
-        s,
-        "cf_patch(x, y, z) = cf_patch2(cf_phi(x, y), cf_band(cf_theta(x, y, z), 1));"
+        "cf_patch(x, y, z) = cf_pt(cf_deg(acos(cf_clamp(z / sqrt(x*x + y*y + z*z)))), cf_deg(atan2(y, x)));"
     );
     let _ = writeln!(
         s,
         "cf_out = cf_patch(-(Dx*A1 + Dy*A2 + Dz*A3), -(Dx*A4 + Dy*A5 + Dz*A6), -(Dx*A7 + Dy*A8 + Dz*A9));"
     );
     s
+}
+
+/// The patch of (θ = t, φ = p in degrees, p in (-180, 180]) among bands lo..=hi: a binary
+/// search on the bands' lower θ (t ≥ tmin goes up, as [`Basis::band_of_theta`]), then the
+/// band's patch (φ rounded to the nearest of its n centres, taken modulo n).
+fn band_tree(bands: &[crate::basis::Band], lo: usize, hi: usize) -> String {
+    if lo == hi {
+        let b = &bands[lo];
+        return match b.nphis {
+            1 => b.first.to_string(),
+            n => format!("{} + cf_k(floor(p * {n} / 360 + .5), {n})", b.first),
+        };
+    }
+    let mid = (lo + hi).div_ceil(2);
+    format!(
+        "if({} - t, {}, {})",
+        bands[mid].tmin,
+        band_tree(bands, lo, mid - 1),
+        band_tree(bands, mid, hi)
+    )
 }
 
 /// A one-dimensional data file over the patch index 0 .. n-1 (Radiance interpolates
@@ -309,13 +294,8 @@ mod tests {
             "1\n0 2 3\n\n 1.000000e+00 2.000000e+00 5.000000e-01\n"
         );
         let c = cal_text(&standard(KLEMS_FULL));
-        assert!(
-            c.contains("cf_tmin(b) = select(b, 0, 5, 15, 25, 35, 45, 55, 65, 75, 90);"),
-            "{c}"
-        );
-        assert!(
-            c.contains("cf_first(b) = select(b, 0, 1, 9, 25, 45, 69, 93, 117, 133);"),
-            "{c}"
-        );
+        // Klems Full: bands from θ 0, 5, 15 ... 75; the tree's first split at band 4 (θ 35).
+        assert!(c.contains("cf_pt(t, p) = if(35 - t, if(15 - t, if(5 - t, 0, 1 + cf_k("), "{c}");
+        assert!(c.contains("133 + cf_k(floor(p * 12 / 360 + .5), 12)"), "{c}");
     }
 }
