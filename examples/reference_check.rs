@@ -22,7 +22,7 @@ fn main() -> anyhow::Result<()> {
     let w = Window::new(&[[0.1, 0.0, 2.7], [3.35, 0.0, 2.7], [3.35, 0.0, 2.1], [0.1, 0.0, 2.1]], [0.0, 0.0, 1.0])?;
     let em = Emitter::matrix_window(w, &m, &light, SunSpread::Column);
     let r = Room::leso();
-    let room = BoxRoom { size: [r.width, r.depth, r.height], ceiling: r.ceiling, walls: r.walls, floor: r.floor, openings: vec![[0.1, 3.35, 2.1, 2.7]] };
+    let room = BoxRoom { size: [r.width, r.depth, r.height], ceiling: r.ceiling, walls: r.walls, floor: r.floor, openings: vec![[0.1, 3.35, 2.1, 2.7]], opening_reflectance: vec![] };
     let pts = Grid::work_plane(&r, 0.8, 0.5, 0.25).points();
     let mut hs = vec![0.2, 0.1];
     if std::env::args().any(|a| a == "fine") {

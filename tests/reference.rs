@@ -316,7 +316,7 @@ use cfsrad::reference::radiosity::{self, BoxRoom};
 
 /// The demo's office with only the upper window (the bench's simple scene).
 fn office(ceiling: f64, walls: f64, floor: f64) -> BoxRoom {
-    BoxRoom { size: [3.45, 6.0, 2.9], ceiling, walls, floor, openings: vec![[0.1, 3.35, 2.1, 2.7]] }
+    BoxRoom { size: [3.45, 6.0, 2.9], ceiling, walls, floor, openings: vec![[0.1, 3.35, 2.1, 2.7]], opening_reflectance: vec![] }
 }
 
 #[test]
@@ -331,6 +331,27 @@ fn the_room_accounts_for_every_watt() {
     eprintln!("{b:?} input {input} iterations {}", sol.iterations);
     assert!((b.direct - input).abs() < 1e-3 * input, "direct on the surfaces {} against π·A = {input}", b.direct);
     assert!(b.error.abs() < 1e-3, "{b:?}");
+}
+
+#[test]
+fn a_reflecting_opening_sends_its_share_back() {
+    // The window reflects ρ = 0.45 of the room's light back (a CFS's Reflection Back): the
+    // light is still all accounted for, less leaves, and the room is brighter.
+    let w = Window::new(&paper_window(), [0.0, 0.0, 1.0]).unwrap();
+    let em = Emitter::new(w.clone(), Distribution::Lambertian(1.0));
+    let open = radiosity::solve(&office(0.8, 0.6, 0.3), std::slice::from_ref(&em), 0.2, 1e-4).unwrap();
+    let mut room = office(0.8, 0.6, 0.3);
+    room.opening_reflectance = vec![0.45];
+    let refl = radiosity::solve(&room, &[em], 0.2, 1e-4).unwrap();
+    let (a, b) = (open.balance(), refl.balance());
+    eprintln!("open {a:?}\nreflecting {b:?}");
+    assert!(b.error.abs() < 1e-3, "{b:?}");
+    assert!(b.escaped < 0.75 * a.escaped, "escaped {} against {} with a black opening", b.escaped, a.escaped);
+    let p = ([1.725, 3.0, 0.8], [0.0, 0.0, 1.0]);
+    assert!(refl.irradiance(p.0, p.1) > open.irradiance(p.0, p.1) * 1.01);
+    let mut bad = office(0.8, 0.6, 0.3);
+    bad.opening_reflectance = vec![1.0];
+    assert!(radiosity::solve(&bad, &[], 0.5, 1e-3).is_err(), "a reflectance of 1 is refused");
 }
 
 #[test]

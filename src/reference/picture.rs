@@ -216,7 +216,7 @@ mod tests {
     use crate::reference::radiosity::{BoxRoom, solve};
 
     fn room(rho: f64) -> BoxRoom {
-        BoxRoom { size: [2.0, 3.0, 2.5], ceiling: rho, walls: rho, floor: rho, openings: vec![[0.5, 1.5, 1.0, 2.0]] }
+        BoxRoom { size: [2.0, 3.0, 2.5], ceiling: rho, walls: rho, floor: rho, openings: vec![[0.5, 1.5, 1.0, 2.0]], opening_reflectance: vec![] }
     }
 
     fn window() -> Window {

@@ -12,7 +12,8 @@
 //! opening covers in part reflects ρ_walls × (the uncovered fraction), spread over the cell:
 //! the reflected power is right, only its place within the cell is smeared. Openings let
 //! room light out (a `light` window or a hole absorbs it; Radiance `glass` would reflect
-//! about 8 % of it back specularly, which this model leaves out).
+//! about 8 % of it back specularly, which this model leaves out), except for the share an
+//! opening's room-side reflectance sends back, Lambertian (a CFS's `Reflection Back`).
 //!
 //! The sensors' irradiance ([`Solution::irradiance`]) is the windows' direct light
 //! (view-factor integral, [`super::direct`]) plus Σ_k B_k/π · G(P, cell k), each cell
@@ -30,9 +31,26 @@ pub struct BoxRoom {
     pub walls: f64,
     pub floor: f64,
     pub openings: Vec<[f64; 4]>,
+    /// Room-side Lambertian reflectance of each opening (missing: 0, the light leaves).
+    pub opening_reflectance: Vec<f64>,
 }
 
 impl BoxRoom {
+    /// Of a façade cell (its corners as `cell_rect` gives them): the fraction the openings
+    /// cover, and Σ ρ_opening × its fraction (the reflectance they add to the cell).
+    fn cover(&self, rect: [V3; 4]) -> (f64, f64) {
+        let (x0, x1, z0, z1) = (rect[0][0], rect[2][0], rect[0][2], rect[2][2]);
+        let area = (x1 - x0) * (z1 - z0);
+        let mut cov = 0.0;
+        let mut refl = 0.0;
+        for (i, o) in self.openings.iter().enumerate() {
+            let c = (x1.min(o[1]) - x0.max(o[0])).max(0.0) * (z1.min(o[3]) - z0.max(o[2])).max(0.0) / area;
+            cov += c;
+            refl += c * self.opening_reflectance.get(i).copied().unwrap_or(0.0);
+        }
+        (cov, refl)
+    }
+
     pub fn from_scene(room: &crate::scene::Room, windows: &[crate::scene::Window]) -> BoxRoom {
         BoxRoom {
             size: [room.width, room.depth, room.height],
@@ -40,6 +58,7 @@ impl BoxRoom {
             walls: room.walls,
             floor: room.floor,
             openings: windows.iter().map(|w| [w.x0, w.x1, w.z0, w.z1]).collect(),
+            opening_reflectance: Vec::new(),
         }
     }
 }
@@ -97,8 +116,8 @@ pub fn solve(room: &BoxRoom, emitters: &[Emitter], h: f64, tol_direct: f64) -> R
     if h.is_nan() || h <= 0.0 || room.size.iter().any(|d| d.is_nan() || *d <= 0.0) {
         return Err(Error::Room(format!("cell size {h} and room size {:?} must be positive", room.size)));
     }
-    for r in [room.ceiling, room.walls, room.floor] {
-        if !(0.0..1.0).contains(&r) {
+    for r in [room.ceiling, room.walls, room.floor].iter().chain(&room.opening_reflectance) {
+        if !(0.0..1.0).contains(r) {
             return Err(Error::Room(format!("reflectance {r} must be in [0, 1)")));
         }
     }
@@ -120,14 +139,8 @@ pub fn solve(room: &BoxRoom, emitters: &[Emitter], h: f64, tol_direct: f64) -> R
                 let k = ia * nb + ib;
                 let rect = cell_rect(f, ia, ib, room.size, cell);
                 if fi == 2 {
-                    let (x0, x1, z0, z1) = (rect[0][0], rect[2][0], rect[0][2], rect[2][2]);
-                    let cov: f64 = room
-                        .openings
-                        .iter()
-                        .map(|o| (x1.min(o[1]) - x0.max(o[0])).max(0.0) * (z1.min(o[3]) - z0.max(o[2])).max(0.0))
-                        .sum::<f64>()
-                        / ((x1 - x0) * (z1 - z0));
-                    r[k] = base * (1.0 - cov.min(1.0));
+                    let (cov, refl) = room.cover(rect);
+                    r[k] = base * (1.0 - cov.min(1.0)) + refl;
                 }
             }
         }
@@ -490,21 +503,20 @@ impl Solution {
             for k in 0..self.radiosity[fi].len() {
                 let total = self.direct[fi][k] + h[fi][k];
                 direct += self.direct[fi][k] * area;
-                // ρ_eff = ρ_walls (1 − covered): the covered part lets its light out.
-                let covered = if base > 0.0 { 1.0 - self.rho[fi][k] / base } else if fi == 2 { self.covered(k) } else { 0.0 };
-                escaped += covered * total * area;
+                // ρ_eff = ρ_walls (1 − covered) + the openings' reflected share; the rest of
+                // the covered part lets its light out.
+                let (covered, reflected) = if fi == 2 { self.covered(k) } else { (0.0, 0.0) };
+                escaped += (covered - reflected) * total * area;
                 absorbed += (1.0 - covered) * (1.0 - base) * total * area;
             }
         }
         Balance { direct, absorbed, escaped, error: (direct - absorbed - escaped) / direct }
     }
 
-    fn covered(&self, k: usize) -> f64 {
+    /// A façade cell's covered fraction and the reflectance its openings give it.
+    fn covered(&self, k: usize) -> (f64, f64) {
         let f = &FACES[2];
         let nb = self.n[f.tb];
-        let rect = cell_rect(f, k / nb, k % nb, self.room.size, self.cell);
-        let (x0, x1, z0, z1) = (rect[0][0], rect[2][0], rect[0][2], rect[2][2]);
-        self.room.openings.iter().map(|o| (x1.min(o[1]) - x0.max(o[0])).max(0.0) * (z1.min(o[3]) - z0.max(o[2])).max(0.0)).sum::<f64>()
-            / ((x1 - x0) * (z1 - z0))
+        self.room.cover(cell_rect(f, k / nb, k % nb, self.room.size, self.cell))
     }
 }

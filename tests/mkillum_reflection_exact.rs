@@ -1,0 +1,195 @@
+//! The room-side reflection (issue 25) against the exact answer: the bench's simple scene
+//! (the LESO box room, the CFS the only opening, CIE overcast) with a Lambertian CFS that
+//! transmits τ = 0.5 and reflects ρ back into the room, solved by the radiosity reference
+//! (src/reference/radiosity.rs: the window's cells reflect ρ, Lambertian; every bounce),
+//! against our mkillum output (the emitter and its reflecting layer) rendered by rtrace.
+//!
+//!   cargo test --release --test mkillum_reflection_exact -- --nocapture
+//!
+//! The study (`--ignored`, knobs AD, AB, RHO, H, BSDF=1 for the BSDF material too) prints
+//! every sensor and the render times.
+
+#![allow(dead_code)]
+
+#[path = "common/bsdf.rs"]
+mod cb;
+#[path = "common/mkillum.rs"]
+mod cm;
+#[path = "common/layer.rs"]
+mod layer;
+
+use cfsrad::bench::pictures::{emitters, solve_room};
+use cfsrad::bsdf::{self, BsdfFile, Component, Direction, Material, Wavelength};
+use cfsrad::reference::radiosity::{self, BoxRoom};
+use cfsrad::scene::{BuildOptions, MkillumSettings, Pane, Scene};
+use std::path::{Path, PathBuf};
+
+fn write_cfs(path: &Path, rho: Option<f64>) {
+    let mut components = vec![Component { direction: Direction::TransmissionFront, wavelength: Wavelength::Visible, matrix: layer::lambertian(0.5) }];
+    if let Some(r) = rho {
+        components.push(Component { direction: Direction::ReflectionBack, wavelength: Wavelength::Visible, matrix: layer::lambertian(r) });
+    }
+    let f = BsdfFile { material: Material { name: "lambertian cfs".into(), device_type: "Other".into(), ..Default::default() }, components };
+    bsdf::write_file(path, &f, &bsdf::WriteOptions::default()).unwrap();
+}
+
+/// Work-plane sensors (0.8 m) in six rows from the façade, five across.
+fn sensors() -> Vec<([f64; 3], [f64; 3])> {
+    (0..6).flat_map(|r| [0.4, 1.06, 1.725, 2.39, 3.05].map(move |x| ([x, 0.5 + r as f64, 0.8], [0.0, 0.0, 1.0]))).collect()
+}
+
+/// The simple scene with our mkillum's output for `xml`; the octree and its directory.
+fn ours(dir: &Path, xml: &Path) -> (PathBuf, PathBuf) {
+    let spec = cfsrad::bench::simple();
+    let settings = MkillumSettings { samples: 256, lights: true, up: "+Z".into(), extra: vec![] };
+    let mut upper = spec.upper.clone();
+    upper.pane = Pane::Cfs { xml: xml.to_path_buf(), settings };
+    let sky = match spec.sky {
+        cfsrad::bench::methods::SkySpec::Gensky(g) => g,
+        _ => unreachable!("the simple scene has a gensky sky"),
+    };
+    let scene = Scene::new().room(spec.room.clone()).window(upper).sky(sky);
+    let opts = BuildOptions {
+        mkillum: Some(cm::ours()),
+        mkillum_options: cfsrad::radiance::RenderOptions { ab: Some(0), ..Default::default() },
+    };
+    let built = scene.build(cb::engine(), dir, &opts).unwrap();
+    (built.octree, built.dir)
+}
+
+/// The simple scene with Radiance's BSDF material over the opening (as the bench builds it).
+fn bsdf_material(dir: &Path, xml: &Path) -> (PathBuf, PathBuf) {
+    let spec = cfsrad::bench::simple();
+    let mut upper = spec.upper.clone();
+    upper.pane = Pane::Open;
+    let sky = match spec.sky {
+        cfsrad::bench::methods::SkySpec::Gensky(g) => g,
+        _ => unreachable!("the simple scene has a gensky sky"),
+    };
+    let text = cfsrad::bench::methods::bsdf_pane_text(&upper, xml, 0.0);
+    let scene = Scene::new().room(spec.room.clone()).window(upper).sky(sky).add_text("cfs_bsdf", &text);
+    let built = scene.build(cb::engine(), dir, &BuildOptions::default()).unwrap();
+    (built.octree, built.dir)
+}
+
+/// The exact irradiance at the sensors, the window reflecting `rho` (Lambertian).
+fn exact(xml: &Path, rho: f64, h: f64) -> Vec<f64> {
+    let spec = cfsrad::bench::simple();
+    let m = cfsrad::reference::direct::front_matrix(xml).unwrap();
+    let em = emitters(cb::engine(), &spec, &m).unwrap();
+    let sol = if rho > 0.0 {
+        let mut room = BoxRoom::from_scene(&spec.room, std::slice::from_ref(&spec.upper));
+        room.opening_reflectance = vec![rho];
+        radiosity::solve(&room, &em, h, 1e-3).unwrap()
+    } else {
+        solve_room(&spec, &em, h).unwrap()
+    };
+    sensors().iter().map(|(p, n)| sol.irradiance(*p, *n)).collect()
+}
+
+fn cpu_children() -> f64 {
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) };
+    u.ru_utime.tv_sec as f64 + u.ru_utime.tv_usec as f64 * 1e-6
+}
+
+/// rtrace -I at the sensors, `-u-`; with `RUNS=N` the mean of N uncorrelated (`-u+`) runs
+/// (at `-aa 0` the levels past the first are hemispheres of about one sample, which
+/// correlated sampling biases: docs/mkillum.md, "Indirect light").
+fn render(dir: &Path, oct: &Path, ab: &str, ad: &str) -> (Vec<f64>, f64) {
+    let runs: usize = std::env::var("RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
+    let mut opts = vec!["-ab", ab, "-ad", ad, "-as", "0", "-aa", "0", "-lw", "1e-5"];
+    if runs > 1 {
+        opts.push("-u+");
+    }
+    let t = cpu_children();
+    let mut e = vec![0.0; sensors().len()];
+    for _ in 0..runs {
+        let r = cm::irradiance(dir, oct, &sensors(), &opts);
+        e.iter_mut().zip(r).for_each(|(a, b)| *a += b / runs as f64);
+    }
+    (e, (cpu_children() - t) / runs as f64)
+}
+
+/// rpict's CPU seconds for the demo's view at the bench's user setting `k` (0 cheap, 1 user),
+/// 96 px.
+fn picture_cpu(dir: &Path, oct: &Path, k: usize) -> f64 {
+    let (_, o) = cfsrad::bench::pictures::user_settings().remove(k);
+    let r = cfsrad::radiance::rpict::Rpict::new(oct, cfsrad::demo::view(), 96, 96).options(o);
+    let t = cpu_children();
+    let mut c = std::process::Command::new(cb::engine().program("rpict"));
+    c.args(r.args()).current_dir(dir).env("RAYPATH", cm::raypath()).stdout(std::process::Stdio::null());
+    assert!(c.status().unwrap().success());
+    cpu_children() - t
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+fn rows(v: &[f64]) -> Vec<f64> {
+    v.chunks(5).map(mean).collect()
+}
+
+#[test]
+#[ignore]
+fn study() {
+    let env = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.into());
+    let (ab, ad) = (env("AB", "8"), env("AD", "2048"));
+    let rho: f64 = env("RHO", "0.45").parse().unwrap();
+    let h: f64 = env("H", "0.25").parse().unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let (with, without) = (d.path().join("with.xml"), d.path().join("without.xml"));
+    write_cfs(&with, Some(rho));
+    write_cfs(&without, None);
+    for (label, xml, r) in [("with the block", &with, rho), ("without", &without, 0.0)] {
+        let e = exact(&without, r, h);
+        let (oct, dir) = ours(&d.path().join(format!("s{r}")), xml);
+        let (o, t) = render(&dir, &oct, &ab, &ad);
+        eprintln!("{label}: exact mean {:.4} rows {:.4?}", mean(&e), rows(&e));
+        eprintln!("{label}: ours  mean {:.4} rows {:.4?} ({t:.1} s CPU, -ab {ab} -ad {ad})", mean(&o), rows(&o));
+        let rel: Vec<f64> = rows(&o).iter().zip(rows(&e)).map(|(a, b)| 100.0 * (a / b - 1.0)).collect();
+        eprintln!("{label}: ours/exact − 1: mean {:+.2} %, rows {:+.2?} %", 100.0 * (mean(&o) / mean(&e) - 1.0), rel);
+        if let Ok(k) = std::env::var("PICT") {
+            eprintln!("{label}: rpict {:.1} s CPU (setting {k}, 96 px)", picture_cpu(&dir, &oct, k.parse().unwrap()));
+        }
+        if std::env::var("BSDF").is_ok_and(|v| v == "1") {
+            let (oct, dir) = bsdf_material(&d.path().join(format!("b{r}")), xml);
+            let ab1 = (ab.parse::<u32>().unwrap() + 1).to_string();
+            let (b, t) = render(&dir, &oct, &ab1, &env("AD_BSDF", &ad));
+            eprintln!("{label}: BSDF material mean {:.4} rows {:.4?} ({t:.1} s CPU, -ab {ab1})", mean(&b), rows(&b));
+        }
+    }
+}
+
+/// The reflection's share of the work-plane light, ours against the exact answer: (with the
+/// `Reflection Back` block) / (without) − 1, in the mean and per row. The ratio takes out what
+/// the two already differ by without any reflection (+2 % here, the far rows +3–4 %: the
+/// renderer judges a source partition's cosine at its centre, docs/pictures.md), so what is
+/// left is the layer's. Measured (`-ab 8 -aa 0`): the exact answer adds 3.42 % (every row
+/// 3.40–3.44 %); ours at `-ad 8192` 3.27 % (rows within 0.35 points), 3.37 % with three
+/// sensors a row instead of five; at `-ad 2048`, eight `-u+` runs averaged, 3.14 %; at `-ad
+/// 4096` one row strays 1.4 points. A layer reflecting 20 % too little would add 2.7 %.
+#[test]
+fn the_layer_adds_the_exact_answers_reflection_in_a_lit_room() {
+    let d = tempfile::tempdir().unwrap();
+    let (with, without) = (d.path().join("with.xml"), d.path().join("without.xml"));
+    write_cfs(&with, Some(0.45));
+    write_cfs(&without, None);
+    let e_with = exact(&without, 0.45, 0.25);
+    let e_without = exact(&without, 0.0, 0.25);
+    let (oct, dir) = ours(&d.path().join("with"), &with);
+    let (o_with, _) = render(&dir, &oct, "8", "8192");
+    let (oct, dir) = ours(&d.path().join("without"), &without);
+    let (o_without, _) = render(&dir, &oct, "8", "8192");
+    let gain = |a: &[f64], b: &[f64]| 100.0 * (mean(a) / mean(b) - 1.0);
+    let (exact_gain, our_gain) = (gain(&e_with, &e_without), gain(&o_with, &o_without));
+    let row_gain = |a: &[f64], b: &[f64]| rows(a).iter().zip(rows(b)).map(|(x, y)| 100.0 * (x / y - 1.0)).collect::<Vec<_>>();
+    let (er, or) = (row_gain(&e_with, &e_without), row_gain(&o_with, &o_without));
+    eprintln!("reflection adds: exact {exact_gain:.2} % (rows {er:.2?}), ours {our_gain:.2} % (rows {or:.2?})");
+    assert!(exact_gain > 3.0, "the exact answer's reflection is worth {exact_gain:.2} % here, not a negligible check");
+    assert!((our_gain - exact_gain).abs() < 0.3, "mean: ours adds {our_gain:.2} %, the exact answer {exact_gain:.2} %");
+    for (k, (o, e)) in or.iter().zip(&er).enumerate() {
+        assert!((o - e).abs() < 0.6, "row {k}: ours adds {o:.2} %, the exact answer {e:.2} %");
+    }
+}
