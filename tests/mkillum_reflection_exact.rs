@@ -151,7 +151,19 @@ fn study() {
         let rel: Vec<f64> = rows(&o).iter().zip(rows(&e)).map(|(a, b)| 100.0 * (a / b - 1.0)).collect();
         eprintln!("{label}: ours/exact − 1: mean {:+.2} %, rows {:+.2?} %", 100.0 * (mean(&o) / mean(&e) - 1.0), rel);
         if let Ok(k) = std::env::var("PICT") {
-            eprintln!("{label}: rpict {:.1} s CPU (setting {k}, 96 px)", picture_cpu(&dir, &oct, k.parse().unwrap()));
+            let k: usize = k.parse().unwrap();
+            eprintln!("{label}: rpict {:.1} s CPU (setting {k}, 96 px)", picture_cpu(&dir, &oct, k));
+            if r > 0.0 {
+                // The layer with its reflectance set to 0: what crossing it costs.
+                let text = std::fs::read_to_string(dir.join("upper_illum.rad")).unwrap();
+                let a = text.find("\n9 ").expect("the layer's reals");
+                let b = a + 1 + text[a + 1..].find('\n').unwrap();
+                std::fs::write(dir.join("zero_illum.rad"), format!("{}\n9 0 0 0 0 0 0 0 0 0{}", &text[..a], &text[b..])).unwrap();
+                let mut files: Vec<&str> = ["sky.rad", "room.rad", "glazing.rad"].into_iter().filter(|f| dir.join(f).exists()).collect();
+                files.push("zero_illum.rad");
+                let zoct = cm::oconv(&dir, &files, "zero.oct");
+                eprintln!("{label}, layer of ρ 0: rpict {:.1} s CPU", picture_cpu(&dir, &zoct, k));
+            }
         }
         if std::env::var("BSDF").is_ok_and(|v| v == "1") {
             let (oct, dir) = bsdf_material(&d.path().join(format!("b{r}")), xml);
