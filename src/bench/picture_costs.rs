@@ -132,6 +132,7 @@ pub fn run_costs(out: &Path, scene: &str, x: usize, h: f64, opts: &CostOptions) 
         (Method::BsdfMaterial, None),
         (Method::Mkillum { basis: OutputBasis::Epfl, interp: false, cell_mean: false }, Some(512)),
         (Method::Mkillum { basis: OutputBasis::Epfl, interp: false, cell_mean: true }, Some(512)),
+        (Method::Workaround { directions: 145 }, Some(64)),
     ];
     let mut rows = Vec::new();
     let mut exact: Option<(Picture, Hits)> = None;

@@ -130,6 +130,14 @@ fn band_tree(bands: &[crate::basis::Band], lo: usize, hi: usize) -> String {
     )
 }
 
+/// The patch of the emitted direction −D in the surface's BSDF frame, the frame written into
+/// the expression: the renderer parses a pattern's coordinate arguments as expressions, and
+/// constants cost less per evaluation than nine real arguments (`cf_out`'s A1..A9).
+fn out_expr(frame: &[[f64; 3]; 3]) -> String {
+    let axis = |v: &[f64; 3]| format!("-(Dx*({:.9})+Dy*({:.9})+Dz*({:.9}))", v[0], v[1], v[2]);
+    format!("cf_patch({},{},{})", axis(&frame[0]), axis(&frame[1]), axis(&frame[2]))
+}
+
 /// A one-dimensional data file over the patch index 0 .. n-1 (Radiance interpolates
 /// between grid points; at the integer indices `cf_out` gives, the values are exact).
 pub fn data_text(values: &[f64]) -> String {
@@ -216,8 +224,8 @@ pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
             }
             let _ = write!(
                 head,
-                "\nvoid colordata {m}.dist\n8 cf_pos cf_pos cf_pos {} {} {}\n\t{cal} cf_out\n",
-                names[0], names[1], names[2]
+                "\nvoid colordata {m}.dist\n8 cf_pos cf_pos cf_pos {} {} {}\n\t{cal} {}\n",
+                names[0], names[1], names[2], out_expr(&frame)
             );
         } else {
             let names = namer.next(st, dir, false);
@@ -226,14 +234,11 @@ pub fn emit(e: &Emitter, namer: &mut Namer, dir: &Path) -> Option<Emitted> {
             files.push((names[0].clone(), data_text(&v)));
             let _ = write!(
                 head,
-                "\nvoid brightdata {m}.dist\n4 cf_pos {}\n\t{cal} cf_out\n",
-                names[0]
+                "\nvoid brightdata {m}.dist\n4 cf_pos {}\n\t{cal} {}\n",
+                names[0], out_expr(&frame)
             );
         }
-        head.push_str("0\n9\n");
-        for v in frame {
-            let _ = writeln!(head, "\t{:.9}\t{:.9}\t{:.9}", v[0], v[1], v[2]);
-        }
+        head.push_str("0\n0\n");
         text.push_str(&head);
         format!("{m}.dist")
     };
