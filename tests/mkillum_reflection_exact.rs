@@ -123,6 +123,32 @@ fn picture_cpu(dir: &Path, oct: &Path, k: usize) -> f64 {
     cpu_children() - t
 }
 
+/// The reflection carried by the emitter instead of a layer (a second pass; measured here, not
+/// built): the room's light on the window's room side in the scene without the layer, added
+/// to the (uniform, Lambertian-CFS) emitter as ρE/π. No second surface. `oct` is the scene
+/// without the layer, `light_oct` the one whose room light is measured (the same for a
+/// first pass, the previous pass's for the next). Returns the octree.
+fn two_pass(dir: &Path, oct: &Path, light_oct: &Path, rho: f64, ab: &str, ad: &str) -> PathBuf {
+    let w = cfsrad::bench::simple().upper;
+    let pts: Vec<([f64; 3], [f64; 3])> = (0..8)
+        .flat_map(|i| (0..3).map(move |k| (i, k)))
+        .map(|(i, k)| ([w.x0 + (w.x1 - w.x0) * (i as f64 + 0.5) / 8.0, 0.001, w.z0 + (w.z1 - w.z0) * (k as f64 + 0.5) / 3.0], [0.0, 1.0, 0.0]))
+        .collect();
+    let e = mean(&cm::irradiance(dir, light_oct, &pts, &["-ab", ab, "-ad", ad, "-as", "0", "-aa", "0", "-lw", "1e-5"]));
+    let c = rho * e / std::f64::consts::PI;
+    let text = std::fs::read_to_string(dir.join("upper_illum.rad")).unwrap();
+    let head = text.find("void light ").expect("a uniform light (the CFS is Lambertian)");
+    let a = head + text[head..].find("\n3 ").unwrap() + 1;
+    let b = a + text[a..].find('\n').unwrap();
+    let rgb: Vec<f64> = text[a + 2..b].split_whitespace().map(|v| v.parse().unwrap()).collect();
+    eprintln!("two passes: E on the window's room side {e:.4} W/m², the emitter {:.5} + ρE/π {c:.5}", rgb[1]);
+    let new = format!("3 {} {} {}", rgb[0] + c, rgb[1] + c, rgb[2] + c);
+    std::fs::write(dir.join("two_illum.rad"), format!("{}{new}{}", &text[..a], &text[b..])).unwrap();
+    let mut files: Vec<&str> = ["sky.rad", "room.rad", "glazing.rad"].into_iter().filter(|f| dir.join(f).exists()).collect();
+    files.push("two_illum.rad");
+    cm::oconv(dir, &files, "two.oct")
+}
+
 fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
 }
@@ -150,6 +176,15 @@ fn study() {
         eprintln!("{label}: ours  mean {:.4} rows {:.4?} ({t:.1} s CPU, -ab {ab} -ad {ad})", mean(&o), rows(&o));
         let rel: Vec<f64> = rows(&o).iter().zip(rows(&e)).map(|(a, b)| 100.0 * (a / b - 1.0)).collect();
         eprintln!("{label}: ours/exact − 1: mean {:+.2} %, rows {:+.2?} %", 100.0 * (mean(&o) / mean(&e) - 1.0), rel);
+        if r == 0.0 && std::env::var("TWO_PASS").is_ok_and(|v| v == "1") {
+            let mut light = oct.clone();
+            for pass in 2..4 {
+                light = two_pass(&dir, &oct, &light, rho, &ab, &ad);
+                let (t2, tt) = render(&dir, &light, &ab, &ad);
+                let rg: Vec<f64> = rows(&t2).iter().zip(rows(&o)).map(|(a, b)| 100.0 * (a / b - 1.0)).collect();
+                eprintln!("{pass} passes: mean {:.4} ({tt:.1} s CPU); adds {:+.2} % to the output without the layer, rows {rg:+.2?} %", mean(&t2), 100.0 * (mean(&t2) / mean(&o) - 1.0));
+            }
+        }
         if let Ok(k) = std::env::var("PICT") {
             let k: usize = k.parse().unwrap();
             eprintln!("{label}: rpict {:.1} s CPU (setting {k}, 96 px)", picture_cpu(&dir, &oct, k));
