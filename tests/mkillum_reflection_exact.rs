@@ -125,10 +125,10 @@ fn picture_cpu(dir: &Path, oct: &Path, k: usize) -> f64 {
 
 /// The reflection carried by the emitter instead of a layer (a second pass; measured here, not
 /// built): the room's light on the window's room side in the scene without the layer, added
-/// to the (uniform, Lambertian-CFS) emitter as ρE/π. No second surface. `oct` is the scene
-/// without the layer, `light_oct` the one whose room light is measured (the same for a
-/// first pass, the previous pass's for the next). Returns the octree.
-fn two_pass(dir: &Path, oct: &Path, light_oct: &Path, rho: f64, ab: &str, ad: &str) -> PathBuf {
+/// to the (uniform, Lambertian-CFS) emitter as ρE/π. No second surface. `dir` holds the scene
+/// without the layer, `light_oct` is the octree whose room light is measured (that scene's
+/// for a first pass, the previous pass's for the next). Returns the octree.
+fn two_pass(dir: &Path, light_oct: &Path, rho: f64, ab: &str, ad: &str) -> PathBuf {
     let w = cfsrad::bench::simple().upper;
     let pts: Vec<([f64; 3], [f64; 3])> = (0..8)
         .flat_map(|i| (0..3).map(move |k| (i, k)))
@@ -179,7 +179,7 @@ fn study() {
         if r == 0.0 && std::env::var("TWO_PASS").is_ok_and(|v| v == "1") {
             let mut light = oct.clone();
             for pass in 2..4 {
-                light = two_pass(&dir, &oct, &light, rho, &ab, &ad);
+                light = two_pass(&dir, &light, rho, &ab, &ad);
                 let (t2, tt) = render(&dir, &light, &ab, &ad);
                 let rg: Vec<f64> = rows(&t2).iter().zip(rows(&o)).map(|(a, b)| 100.0 * (a / b - 1.0)).collect();
                 eprintln!("{pass} passes: mean {:.4} ({tt:.1} s CPU); adds {:+.2} % to the output without the layer, rows {rg:+.2?} %", mean(&t2), 100.0 * (mean(&t2) / mean(&o) - 1.0));
