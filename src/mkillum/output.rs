@@ -80,8 +80,10 @@ pub fn cal_name(b: &Basis) -> String {
     )
 }
 
-/// Our own function file (not upstream's illum.cal): `cf_out` is the index of the patch of the
-/// basis that holds the emitted direction, in the frame given as the nine real arguments.
+/// Our own function file (not upstream's illum.cal): `cf_patch(x, y, z)` is the index of the
+/// patch of the basis that holds a direction in the BSDF frame (mkillum's output calls it with
+/// the surface's frame as constants, [`out_expr`]; `cf_out` does the same with the frame as
+/// nine real arguments).
 /// The renderer evaluates it for every shadow ray that reaches the source, so the lookup is
 /// a tree of comparisons with the basis's constants inlined: calc's `select` and a recursive
 /// band search made it 4.8× slower (rcalc on 400 000 directions, EPFL 5°: 2.55 against 0.53 µs each).
@@ -139,7 +141,7 @@ fn out_expr(frame: &[[f64; 3]; 3]) -> String {
 }
 
 /// A one-dimensional data file over the patch index 0 .. n-1 (Radiance interpolates
-/// between grid points; at the integer indices `cf_out` gives, the values are exact).
+/// between grid points; at the integer indices the lookup gives, the values are exact).
 pub fn data_text(values: &[f64]) -> String {
     let n = values.len();
     let mut s = format!("1\n0 {} {}\n\n", n - 1, n);
