@@ -38,37 +38,36 @@ fn sensors() -> Vec<([f64; 3], [f64; 3])> {
     (0..6).flat_map(|r| [0.4, 1.06, 1.725, 2.39, 3.05].map(move |x| ([x, 0.5 + r as f64, 0.8], [0.0, 0.0, 1.0]))).collect()
 }
 
-/// The simple scene with our mkillum's output for `xml`; the octree and its directory.
-fn ours(dir: &Path, xml: &Path) -> (PathBuf, PathBuf) {
+/// The bench's simple scene with `pane` over its opening (and `extra` scene text).
+fn simple_scene(pane: Pane, extra: Option<&str>) -> Scene {
     let spec = cfsrad::bench::simple();
-    let settings = MkillumSettings { samples: 256, lights: true, up: "+Z".into(), extra: vec![] };
     let mut upper = spec.upper.clone();
-    upper.pane = Pane::Cfs { xml: xml.to_path_buf(), settings };
-    let sky = match spec.sky {
-        cfsrad::bench::methods::SkySpec::Gensky(g) => g,
-        _ => unreachable!("the simple scene has a gensky sky"),
+    upper.pane = pane;
+    let cfsrad::bench::methods::SkySpec::Gensky(sky) = spec.sky else {
+        unreachable!("the simple scene has a gensky sky")
     };
     let scene = Scene::new().room(spec.room.clone()).window(upper).sky(sky);
+    match extra {
+        Some(t) => scene.add_text("cfs_bsdf", t),
+        None => scene,
+    }
+}
+
+/// The simple scene with our mkillum's output for `xml`; the octree and its directory.
+fn ours(dir: &Path, xml: &Path) -> (PathBuf, PathBuf) {
+    let settings = MkillumSettings { samples: 256, lights: true, up: "+Z".into(), extra: vec![] };
     let opts = BuildOptions {
         mkillum: Some(cm::ours()),
         mkillum_options: cfsrad::radiance::RenderOptions { ab: Some(0), ..Default::default() },
     };
-    let built = scene.build(cb::engine(), dir, &opts).unwrap();
+    let built = simple_scene(Pane::Cfs { xml: xml.to_path_buf(), settings }, None).build(cb::engine(), dir, &opts).unwrap();
     (built.octree, built.dir)
 }
 
 /// The simple scene with Radiance's BSDF material over the opening (as the bench builds it).
 fn bsdf_material(dir: &Path, xml: &Path) -> (PathBuf, PathBuf) {
-    let spec = cfsrad::bench::simple();
-    let mut upper = spec.upper.clone();
-    upper.pane = Pane::Open;
-    let sky = match spec.sky {
-        cfsrad::bench::methods::SkySpec::Gensky(g) => g,
-        _ => unreachable!("the simple scene has a gensky sky"),
-    };
-    let text = cfsrad::bench::methods::bsdf_pane_text(&upper, xml, 0.0);
-    let scene = Scene::new().room(spec.room.clone()).window(upper).sky(sky).add_text("cfs_bsdf", &text);
-    let built = scene.build(cb::engine(), dir, &BuildOptions::default()).unwrap();
+    let text = cfsrad::bench::methods::bsdf_pane_text(&cfsrad::bench::simple().upper, xml, 0.0);
+    let built = simple_scene(Pane::Open, Some(&text)).build(cb::engine(), dir, &BuildOptions::default()).unwrap();
     (built.octree, built.dir)
 }
 
@@ -87,28 +86,9 @@ fn exact(xml: &Path, rho: f64, h: f64) -> Vec<f64> {
     sensors().iter().map(|(p, n)| sol.irradiance(*p, *n)).collect()
 }
 
-fn cpu_children() -> f64 {
-    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-    unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) };
-    u.ru_utime.tv_sec as f64 + u.ru_utime.tv_usec as f64 * 1e-6
-}
-
-/// rtrace -I at the sensors, `-u-`; with `RUNS=N` the mean of N uncorrelated (`-u+`) runs
-/// (at `-aa 0` the levels past the first are hemispheres of about one sample, which
-/// correlated sampling biases: docs/mkillum.md, "Indirect light").
+/// rtrace -I at the sensors (`RUNS=N`: the mean of N uncorrelated runs) and its CPU seconds.
 fn render(dir: &Path, oct: &Path, ab: &str, ad: &str) -> (Vec<f64>, f64) {
-    let runs: usize = std::env::var("RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
-    let mut opts = vec!["-ab", ab, "-ad", ad, "-as", "0", "-aa", "0", "-lw", "1e-5"];
-    if runs > 1 {
-        opts.push("-u+");
-    }
-    let t = cpu_children();
-    let mut e = vec![0.0; sensors().len()];
-    for _ in 0..runs {
-        let r = cm::irradiance(dir, oct, &sensors(), &opts);
-        e.iter_mut().zip(r).for_each(|(a, b)| *a += b / runs as f64);
-    }
-    (e, (cpu_children() - t) / runs as f64)
+    cm::irradiance_runs(dir, oct, &sensors(), &["-ab", ab, "-ad", ad, "-as", "0", "-aa", "0", "-lw", "1e-5"])
 }
 
 /// rpict's CPU seconds for the demo's view at the bench's user setting `k` (0 cheap, 1 user),
@@ -116,11 +96,11 @@ fn render(dir: &Path, oct: &Path, ab: &str, ad: &str) -> (Vec<f64>, f64) {
 fn picture_cpu(dir: &Path, oct: &Path, k: usize) -> f64 {
     let (_, o) = cfsrad::bench::pictures::user_settings().remove(k);
     let r = cfsrad::radiance::rpict::Rpict::new(oct, cfsrad::demo::view(), 96, 96).options(o);
-    let t = cpu_children();
+    let t = cfsrad::cputime::cpu_seconds();
     let mut c = std::process::Command::new(cb::engine().program("rpict"));
     c.args(r.args()).current_dir(dir).env("RAYPATH", cm::raypath()).stdout(std::process::Stdio::null());
     assert!(c.status().unwrap().success());
-    cpu_children() - t
+    cfsrad::cputime::cpu_seconds() - t
 }
 
 /// The reflection carried by the emitter instead of a layer (a second pass; measured here, not

@@ -125,30 +125,13 @@ wall polygon f_e 0 0 12  3.8 0 0.9  4 0 0.9  4 0 2.6  3.8 0 2.6
 const UPPER: &str = "polygon upper 0 0 12  0.2 0 2.0  0.2 0 2.6  3.8 0 2.6  3.8 0 2.0\n";
 const LOWER: &str = "polygon lower 0 0 12  0.2 0 0.9  0.2 0 1.9  3.8 0 1.9  3.8 0 0.9\n";
 
-/// Runs rtrace -I on the work plane; returns the values and the CPU seconds it took. With
-/// `RUNS=N` (N > 1) the mean of N uncorrelated (`-u+`) runs, since at `-aa 0` every ambient
-/// level past the first is a hemisphere of about one sample, which correlated sampling biases
-/// (docs/mkillum.md, "Indirect light"); `AA=a` renders with the ambient cache at `-aa a`.
+/// rtrace -I on the work plane (`cm::irradiance_runs`: `RUNS=N` averages N uncorrelated runs);
+/// `AA=a` renders with the ambient cache at `-aa a`.
 fn office_render(dir: &Path, oct: &Path, pts: &[([f64; 3], [f64; 3])], opts: &[&str]) -> (Vec<f64>, f64) {
-    let cpu = || {
-        let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-        unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) };
-        u.ru_utime.tv_sec as f64 + u.ru_utime.tv_usec as f64 * 1e-6 + u.ru_stime.tv_sec as f64 + u.ru_stime.tv_usec as f64 * 1e-6
-    };
-    let runs: usize = std::env::var("RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
     let aa = std::env::var("AA").unwrap_or_else(|_| "0".into());
     let mut opts: Vec<&str> = opts.to_vec();
     opts.extend(["-aa", aa.as_str()]);
-    if runs > 1 {
-        opts.push("-u+");
-    }
-    let t0 = cpu();
-    let mut e = vec![0.0; pts.len()];
-    for _ in 0..runs {
-        let r = cm::irradiance(dir, oct, pts, &opts);
-        e.iter_mut().zip(r).for_each(|(a, b)| *a += b / runs as f64);
-    }
-    (e, (cpu() - t0) / runs as f64)
+    cm::irradiance_runs(dir, oct, pts, &opts)
 }
 
 #[test]

@@ -82,8 +82,9 @@ pub fn cal_name(b: &Basis) -> String {
 
 /// Our own function file (not upstream's illum.cal): `cf_patch(x, y, z)` is the index of the
 /// patch of the basis that holds a direction in the BSDF frame (mkillum's output calls it with
-/// the surface's frame as constants, [`out_expr`]; `cf_out` does the same with the frame as
-/// nine real arguments).
+/// the surface's frame as constants, [`out_expr`]). `cf_out`, the same with the frame as nine
+/// real arguments, is what outputs written before 36c9227 call: the file's name depends only
+/// on the basis, so a rerun in their directory replaces it and they must still render.
 /// The renderer evaluates it for every shadow ray that reaches the source, so the lookup is
 /// a tree of comparisons with the basis's constants inlined: calc's `select` and a recursive
 /// band search made it 4.8× slower (rcalc on 400 000 directions, EPFL 5°: 2.55 against 0.53 µs each).

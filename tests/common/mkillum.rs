@@ -200,3 +200,22 @@ black polygon north 0 0 12  -8 9 0  10 9 0  10 9 3  -8 9 3
 black polygon west 0 0 12  -8 0 0  -8 9 0  -8 9 3  -8 0 3
 black polygon east 0 0 12  10 0 0  10 9 0  10 9 3  10 0 3
 ";
+
+/// rtrace -I at `pts` (`-u-`), and the CPU seconds it took (`cfsrad::cputime`). With `RUNS=N`
+/// (N > 1) the mean of N uncorrelated (`-u+`) runs, since at `-aa 0` every ambient level past
+/// the first is a hemisphere of about one sample, which correlated sampling biases
+/// (docs/mkillum.md, "Indirect light"); the time is per run.
+pub fn irradiance_runs(dir: &Path, oct: &Path, pts: &[([f64; 3], [f64; 3])], opts: &[&str]) -> (Vec<f64>, f64) {
+    let runs: usize = std::env::var("RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
+    let mut opts: Vec<&str> = opts.to_vec();
+    if runs > 1 {
+        opts.push("-u+");
+    }
+    let t0 = cfsrad::cputime::cpu_seconds();
+    let mut e = vec![0.0; pts.len()];
+    for _ in 0..runs {
+        let r = irradiance(dir, oct, pts, &opts);
+        e.iter_mut().zip(r).for_each(|(a, b)| *a += b / runs as f64);
+    }
+    (e, (cfsrad::cputime::cpu_seconds() - t0) / runs as f64)
+}
