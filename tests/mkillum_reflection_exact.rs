@@ -6,8 +6,9 @@
 //!
 //!   cargo test --release --test mkillum_reflection_exact -- --nocapture
 //!
-//! The study (`--ignored`, knobs AD, AB, RHO, H, BSDF=1 for the BSDF material too) prints
-//! every sensor and the render times.
+//! The study (`--ignored`, knobs AD, AB, RHO, H, BSDF=1 for the BSDF material too, EMITTER=N
+//! for the emitter carrying the reflection in N mkillum passes, its room light at EMITTER_AB /
+//! EMITTER_AD) prints every sensor and the render times.
 
 #![allow(dead_code)]
 
@@ -21,7 +22,7 @@ mod layer;
 use cfsrad::bench::pictures::{emitters, solve_room};
 use cfsrad::bsdf::{self, BsdfFile, Component, Direction, Material, Wavelength};
 use cfsrad::reference::radiosity::{self, BoxRoom};
-use cfsrad::scene::{BuildOptions, MkillumSettings, Pane, Scene};
+use cfsrad::scene::{BuildOptions, MkillumSettings, Pane, Reflection, Scene};
 use std::path::{Path, PathBuf};
 
 fn write_cfs(path: &Path, rho: Option<f64>) {
@@ -55,13 +56,48 @@ fn simple_scene(pane: Pane, extra: Option<&str>) -> Scene {
 
 /// The simple scene with our mkillum's output for `xml`; the octree and its directory.
 fn ours(dir: &Path, xml: &Path) -> (PathBuf, PathBuf) {
+    ours_with(dir, xml, Reflection::Layer)
+}
+
+/// [`ours`] with the room side's reflection carried as `reflection` says.
+fn ours_with(dir: &Path, xml: &Path, reflection: Reflection) -> (PathBuf, PathBuf) {
     let settings = MkillumSettings { samples: 256, lights: true, up: "+Z".into(), extra: vec![] };
     let opts = BuildOptions {
         mkillum: Some(cm::ours()),
         mkillum_options: cfsrad::radiance::RenderOptions { ab: Some(0), ..Default::default() },
+        reflection,
     };
     let built = simple_scene(Pane::Cfs { xml: xml.to_path_buf(), settings }, None).build(cb::engine(), dir, &opts).unwrap();
     (built.octree, built.dir)
+}
+
+/// The emitter carrying the reflection (mkillum `k=e`), `passes` mkillum passes, the room's
+/// light measured at `-ab ab -ad ad` (no ambient cache).
+fn emitter(ab: u32, ad: u32, passes: usize) -> Reflection {
+    let options = cfsrad::radiance::RenderOptions { ab: Some(ab), ad: Some(ad), as_: Some(0), aa: Some(0.0), lw: Some(1e-5), ..Default::default() };
+    Reflection::Emitter { options: Box::new(options), passes }
+}
+
+/// What the emitter carrying the reflection adds, exactly, after one pass: the room without
+/// the reflection lights the window's room side with Ē0 (its mean over the window); the
+/// window then adds ρĒ0/π to its uniform radiance L, and the room's light grows by that
+/// share, ρĒ0/(πL), everywhere (the room is linear). Returns (share in %, Ē0, L).
+fn exact_one_pass_share(xml: &Path, rho: f64, h: f64) -> (f64, f64, f64) {
+    let spec = cfsrad::bench::simple();
+    let m = cfsrad::reference::direct::front_matrix(xml).unwrap();
+    let em = emitters(cb::engine(), &spec, &m).unwrap();
+    let sol = solve_room(&spec, &em, h).unwrap();
+    let w = &spec.upper;
+    let (nx, nz) = (16, 8);
+    let e0 = (0..nx * nz)
+        .map(|k| {
+            let (i, j) = ((k % nx) as f64 + 0.5, (k / nx) as f64 + 0.5);
+            sol.irradiance([w.x0 + (w.x1 - w.x0) * i / nx as f64, 0.001, w.z0 + (w.z1 - w.z0) * j / nz as f64], [0.0, 1.0, 0.0])
+        })
+        .sum::<f64>()
+        / (nx * nz) as f64;
+    let l = em[0].radiance([0.0, 1.0, 0.0]);
+    (100.0 * rho * e0 / (std::f64::consts::PI * l), e0, l)
 }
 
 /// The simple scene with Radiance's BSDF material over the opening (as the bench builds it).
@@ -156,6 +192,15 @@ fn study() {
         eprintln!("{label}: ours  mean {:.4} rows {:.4?} ({t:.1} s CPU, -ab {ab} -ad {ad})", mean(&o), rows(&o));
         let rel: Vec<f64> = rows(&o).iter().zip(rows(&e)).map(|(a, b)| 100.0 * (a / b - 1.0)).collect();
         eprintln!("{label}: ours/exact − 1: mean {:+.2} %, rows {:+.2?} %", 100.0 * (mean(&o) / mean(&e) - 1.0), rel);
+        if let (true, Ok(p)) = (r > 0.0, std::env::var("EMITTER")) {
+            let (ea, ed) = (env("EMITTER_AB", &ab).parse().unwrap(), env("EMITTER_AD", &ad).parse().unwrap());
+            let (oct, dir) = ours_with(&d.path().join("emitter"), xml, emitter(ea, ed, p.parse().unwrap()));
+            let (o, t) = render(&dir, &oct, &ab, &ad);
+            let (share, e0, l) = exact_one_pass_share(&without, rho, h);
+            let note = std::fs::read_to_string(dir.join("upper_illum.rad")).unwrap();
+            eprintln!("{}", note.lines().find(|l| l.starts_with("# k=e")).unwrap_or("no k=e note"));
+            eprintln!("emitter, {p} passes (room light at -ab {ea} -ad {ed}): mean {:.4} rows {:.4?} ({t:.1} s CPU); exact after one pass: share {share:.2} % (Ē0 {e0:.4}, L {l:.4})", mean(&o), rows(&o));
+        }
         if r == 0.0 && std::env::var("TWO_PASS").is_ok_and(|v| v == "1") {
             let mut light = oct.clone();
             for pass in 2..4 {
@@ -218,5 +263,35 @@ fn the_layer_adds_the_exact_answers_reflection_in_a_lit_room() {
     assert!((our_gain - exact_gain).abs() < 0.3, "mean: ours adds {our_gain:.2} %, the exact answer {exact_gain:.2} %");
     for (k, (o, e)) in or.iter().zip(&er).enumerate() {
         assert!((o - e).abs() < 0.6, "row {k}: ours adds {o:.2} %, the exact answer {e:.2} %");
+    }
+}
+
+/// The emitter carrying the reflection (`Reflection::Emitter`, mkillum `k=e` in a second
+/// pass) adds what the exact answer says one pass adds: the room without the reflection
+/// lights the window's room side with Ē0, the window adds ρĒ0/π to its radiance L, and the
+/// room's light grows by ρĒ0/(πL) everywhere. Measured (`-ab 8 -ad 8192` renders, the room's
+/// light at `-ab 8 -ad 256`): exact 3.32 % (Ē0 1.285, L 5.551), ours 3.20 % (E 1.242), the
+/// same in every row (the room is linear); with all the bounces the exact answer adds 3.42 %,
+/// a third pass (`EMITTER=3 ... study`) 3.30 %. A pass that measured no light would add 0 %.
+#[test]
+fn the_emitter_carries_the_exact_answers_first_pass_reflection() {
+    let d = tempfile::tempdir().unwrap();
+    let (with, without) = (d.path().join("with.xml"), d.path().join("without.xml"));
+    write_cfs(&with, Some(0.45));
+    write_cfs(&without, None);
+    let (share, e0, l) = exact_one_pass_share(&without, 0.45, 0.25);
+    let (oct, dir) = ours_with(&d.path().join("emitter"), &with, emitter(8, 256, 2));
+    let (o_with, _) = render(&dir, &oct, "8", "8192");
+    let note = std::fs::read_to_string(dir.join("upper_illum.rad")).unwrap();
+    assert!(!note.contains(".refl"), "k=e writes no layer");
+    let (oct, dir) = ours(&d.path().join("without"), &without);
+    let (o_without, _) = render(&dir, &oct, "8", "8192");
+    let ours_share = 100.0 * (mean(&o_with) / mean(&o_without) - 1.0);
+    let rows_share: Vec<f64> = rows(&o_with).iter().zip(rows(&o_without)).map(|(a, b)| 100.0 * (a / b - 1.0)).collect();
+    eprintln!("one pass adds: exact {share:.2} % (Ē0 {e0:.4}, L {l:.4}), ours {ours_share:.2} % (rows {rows_share:.2?})");
+    eprintln!("{}", note.lines().find(|l| l.starts_with("# k=e")).unwrap_or("no k=e note"));
+    assert!((ours_share - share).abs() < 0.3, "ours adds {ours_share:.2} %, the exact answer after one pass {share:.2} %");
+    for (k, r) in rows_share.iter().enumerate() {
+        assert!((r - share).abs() < 0.5, "row {k}: ours adds {r:.2} %, the exact answer after one pass {share:.2} % everywhere");
     }
 }

@@ -290,6 +290,7 @@ fn the_demo_sun_only_room() {
             extra: vec!["-u-".into()],
             ..Default::default()
         },
+        ..Default::default()
     };
     let built = scene.build(engine(), &d.path().join("sun_only"), &opts).unwrap();
     for (win, log) in &built.mkillum_log {

@@ -367,7 +367,7 @@ fn a_window_the_sun_cannot_reach_builds_a_dark_room() {
         .room(room.clone())
         .window(Window::new("upper", 0.1, 3.35, 2.1, 2.7, Pane::Cfs { xml: xml.clone(), settings }))
         .add_text("sun", sun);
-    let opts = BuildOptions { mkillum: Some(ours()), mkillum_options: RenderOptions { ab: Some(0), ..Default::default() } };
+    let opts = BuildOptions { mkillum: Some(ours()), mkillum_options: RenderOptions { ab: Some(0), ..Default::default() }, ..Default::default() };
     let built = scene.build(engine(), &d.path().join("s"), &opts).unwrap_or_else(|e| panic!("{e}"));
     let text = std::fs::read_to_string(built.dir.join("upper_illum.rad")).unwrap();
     assert!(!text.contains("polygon"), "{text}");

@@ -103,7 +103,7 @@ pub fn run(engine: &Engine, model: &Model, bsdf_of: &dyn Fn(&Window) -> Option<P
         let scene = crate::model::build::moment(model, &sky_text(engine, model, w, k)?, &ms, bsdf_of);
         let d = dir.join(format!("{:02}-{:02}_{:02}", h.month, h.day, h.hour));
         let built = scene
-            .build(engine, &d, &BuildOptions { mkillum: None, mkillum_options: RenderOptions { ab: Some(0), uncorrelated: Some(false), ..Default::default() } })
+            .build(engine, &d, &BuildOptions { mkillum: None, mkillum_options: RenderOptions { ab: Some(0), uncorrelated: Some(false), ..Default::default() }, ..Default::default() })
             .with_context(at)?;
         let total = lux(engine, &built.octree, &model.root, &built.search, sensors, st).with_context(at)?;
         let mut windows = Vec::new();

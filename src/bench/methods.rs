@@ -277,6 +277,7 @@ pub fn prepare(
                 // Outside the window there are only the sky and ground glows: rays see them
                 // without ambient bounces.
                 mkillum_options: RenderOptions { ab: Some(0), ..Default::default() },
+                ..Default::default()
             };
             let (built, cost) = measure(|| scene.build(engine, dir, &bo))?;
             Ok(Prepared { built, cost, ab: ctx.ab })

@@ -232,6 +232,7 @@ pub fn sweep(
             let bo = BuildOptions {
                 mkillum: Some(ctx.mkillum.clone()),
                 mkillum_options: RenderOptions { ab: Some(0), uncorrelated: Some(false), ..Default::default() },
+                ..Default::default()
             };
             let dir = ctx.work.join(format!("sweep_{}{}_{k}", basis_key(b), if interp { "_xi" } else { "" }));
             let built = scene.build(ctx.engine, &dir, &bo)?;

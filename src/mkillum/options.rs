@@ -173,9 +173,21 @@ pub struct Settings {
     pub block: Block,
     /// cfsrad's `r=`: the form of the BSDF output (docs/mkillum-output.md).
     pub output_form: OutputForm,
-    /// cfsrad's `k=r` (default): the room side reflects with the file's `Reflection Back`
-    /// (a layer in front of the output, docs/mkillum.md); `k=n`: no layer (faster, black).
-    pub reflect: bool,
+    /// cfsrad's `k=`: how the room side reflects the file's `Reflection Back` (docs/mkillum.md).
+    pub reflect: Reflect,
+}
+
+/// `k=r` (default): a reflecting layer in front of the output (the renderer computes the
+/// reflection, each point its own); `k=e`: the emitter carries it, ρE/π added to every
+/// direction, E the room's light on the surface measured in mkillum's octree (run on an
+/// octree that holds the previous output: the same render cost as no reflection); `k=n`:
+/// none (the room side is black).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Reflect {
+    #[default]
+    Layer,
+    Emitter,
+    None,
 }
 
 /// `w=a` (default): `Transmission Front` when the file has it, else `Transmission Back`
@@ -218,7 +230,7 @@ impl Default for Settings {
             interpolate: false,
             block: Block::Auto,
             output_form: OutputForm::Plain,
-            reflect: true,
+            reflect: Reflect::Layer,
         }
     }
 }
@@ -338,8 +350,8 @@ fn apply_variable(key: &str, v: &str, st: &mut Settings, out: &mut LineOutcome) 
             st.output_form = choice(v, &[("c", OutputForm::CellMean), ("p", OutputForm::Plain)], r)?;
         }
         "k" => {
-            let k = "expected k=r (the room side reflects as the file's Reflection Back says) or k=n (no reflection layer)";
-            st.reflect = choice(v, &[("r", true), ("n", false)], k)?;
+            let k = "expected k=r (a layer reflects the room's light as the file's Reflection Back says), k=e (the emitter carries that reflection, from the room's light in the octree) or k=n (no reflection)";
+            st.reflect = choice(v, &[("r", Reflect::Layer), ("e", Reflect::Emitter), ("n", Reflect::None)], k)?;
         }
         _ => return Err("unknown variable".into()),
     }

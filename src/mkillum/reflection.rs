@@ -11,8 +11,17 @@
 //! file's room-side reflectance. The block is `Reflection Back`: upstream's BSDF material
 //! reflects light arriving on the side its normal points to (the room) with that block and
 //! ignores `Reflection Front` there (measured, tests/mkillum_reflection.rs).
+//!
+//! With `k=e` there is no layer: the emitter carries the reflection of the room's light as
+//! the octree mkillum is given holds it ([`room_light`]), which costs nothing at render time.
 
-use super::geometry::{Shape, Surface, add, norm, scale, sub};
+use super::Error;
+use super::geometry::{Frame, Shape, Surface, add, norm, scale, sub};
+use super::options::MkillumArgs;
+use crate::engine::Engine;
+use crate::radiance::rtrace::{Ray, Rtrace};
+use rand_chacha::ChaCha8Rng;
+use rand::{Rng, SeedableRng};
 use super::scene::{Prim, write_prim};
 use crate::bsdf::{BsdfFile, Direction, Matrix, Wavelength};
 use std::fmt::Write as _;
@@ -112,6 +121,51 @@ pub fn layer_text(p: &Prim, s: &Surface, m: &str, rgb: [f64; 3]) -> String {
     );
     write_prim(&q, &mut t);
     t
+}
+
+/// Points over the surface at which `k=e` measures the room's light, and directions per point.
+pub const ROOM_POINTS: usize = 32;
+pub const ROOM_DIRECTIONS: usize = 16;
+
+/// The irradiance (RGB) on the surface's room side, π times the mean radiance of rays into
+/// the room, cosine-distributed (stratified per point), from [`ROOM_POINTS`] random points
+/// moved [`offset`] into the room (so that the surface's own output, if the octree holds it,
+/// is behind them); upstream rtrace with mkillum's own options. Not rtrace `-I`: at a point
+/// in front of a `light` it gave 1.61 at the window's centre where the radiance it returns
+/// integrates to 1.03 (and 0.84 at `-dj 1`; the exact answer's radiance agrees with the rays,
+/// tests/mkillum_reflection_exact.rs). The light is the octree's: the room lit by the
+/// windows only if it holds their output.
+pub fn room_light(engine: &Engine, args: &MkillumArgs, s: &Surface, frame: &Frame, seed: u64) -> Result<[f64; 3], Error> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let d = scale(s.normal, offset(s));
+    let n = ROOM_DIRECTIONS;
+    let side = (n as f64).sqrt().round() as usize;
+    let mut rays = Vec::with_capacity(ROOM_POINTS * n);
+    for _ in 0..ROOM_POINTS {
+        let p = add(s.sample_point(frame, &mut rng), d);
+        let turn = rng.r#gen::<f64>();
+        for k in 0..n {
+            let u = ((k % side) as f64 + rng.r#gen::<f64>()) / side as f64;
+            let v = ((k / side) as f64 + rng.r#gen::<f64>()) / (n / side) as f64;
+            let (r, a) = (u.sqrt(), std::f64::consts::TAU * (v + turn));
+            rays.push(Ray::new(p, frame.to_world([r * a.cos(), r * a.sin(), (1.0 - u).sqrt()])));
+        }
+    }
+    let v = Rtrace::new(&args.octree)
+        .options(super::direct::rtrace_options(args, &[]))
+        .nproc(args.nproc)
+        .search(".")
+        .run(engine, &rays)?;
+    let mut e = [0.0; 3];
+    for x in &v {
+        for c in 0..3 {
+            e[c] += std::f64::consts::PI * x[c] as f64 / v.len() as f64;
+        }
+    }
+    if e.iter().any(|x| !x.is_finite()) {
+        return Err(Error::Upstream("rtrace returned a value that is not a number".into()));
+    }
+    Ok(e)
 }
 
 #[cfg(test)]

@@ -49,7 +49,12 @@ impl Mkillum<'_> {
         })?;
         let inc = self.incoming(p, &surf, &frame, &matrix.cols, &st)?;
         let rgb = rgb.filter(|_| st.colour != options::Colour::None);
-        let rad = through(&matrix, rgb.as_deref(), &inc.e);
+        let mut rad = through(&matrix, rgb.as_deref(), &inc.e);
+        let refl = refl.filter(|_| st.reflect != options::Reflect::None);
+        let carried = match &refl {
+            Some(r) if st.reflect == options::Reflect::Emitter => Some(self.carry_reflection(p, &surf, &frame, r, &st, &mut rad)?),
+            _ => None,
+        };
         self.bsdf_done.push((p.name.clone(), inc.sources.clone()));
         let em = output::Emitter {
             prim: p,
@@ -60,8 +65,11 @@ impl Mkillum<'_> {
         };
         match output::emit(&em, &mut self.namer, Path::new(".")) {
             Some(e) => {
+                if let Some(note) = carried {
+                    self.out().push_str(&note);
+                }
                 self.out().push_str(&e.text);
-                if let Some(r) = refl.filter(|_| st.reflect) {
+                if let Some(r) = refl.filter(|_| st.reflect == options::Reflect::Layer) {
                     let rgb = if st.colour == options::Colour::None { [r.grey; 3] } else { r.rgb };
                     let t = reflection::layer_text(p, &surf, &st.material, rgb);
                     self.out().push_str(&t);
@@ -73,6 +81,29 @@ impl Mkillum<'_> {
             None => self.no_light(p, &st),
         }
         Ok(())
+    }
+
+    /// `k=e`: adds ρE/π to every outgoing direction's radiance, E the room's light on the
+    /// surface ([`reflection::room_light`]); returns the comment that says so in the output.
+    fn carry_reflection(&mut self, p: &Prim, surf: &Surface, frame: &Frame, r: &reflection::Reflectance, st: &Settings, rad: &mut [[f64; 3]]) -> Result<String, Error> {
+        let e = reflection::room_light(self.engine, self.args, surf, frame, 0x726f_6f6d ^ self.surface_count)?;
+        let rho = if st.colour == options::Colour::None { [r.grey; 3] } else { r.rgb };
+        let c: [f64; 3] = [0, 1, 2].map(|k| rho[k] * e[k] / std::f64::consts::PI);
+        for v in rad.iter_mut() {
+            for k in 0..3 {
+                v[k] += c[k];
+            }
+        }
+        if output::bright(e) <= 0.0 {
+            self.warn(&format!(
+                "{}: {} '{}': k=e: no light from the room reaches its room side in this octree, so it reflects nothing; give mkillum the octree with the windows' first output in it",
+                p.origin, p.ptype, p.name
+            ));
+        }
+        Ok(format!(
+            "\n# k=e: the room's light on {}'s room side E = {:.6} {:.6} {:.6} W/m2 (rtrace, {} rays), reflected rho = {:.4}: {:.6} {:.6} {:.6} W/sr/m2 added in every direction\n",
+            p.name, e[0], e[1], e[2], reflection::ROOM_POINTS * reflection::ROOM_DIRECTIONS, output::bright(rho), c[0], c[1], c[2]
+        ))
     }
 
     /// The light arriving at the surface (the seed differs from surface to surface).

@@ -15,6 +15,37 @@ pub struct BuildOptions {
     pub mkillum: Option<PathBuf>,
     /// rtrace options passed to mkillum.
     pub mkillum_options: RenderOptions,
+    /// How the CFS windows' room side reflects their file's `Reflection Back`.
+    pub reflection: Reflection,
+}
+
+/// The room-side reflection of the CFS windows (docs/mkillum.md, "The room side").
+#[derive(Debug, Clone, Default, PartialEq)]
+pub enum Reflection {
+    /// mkillum's reflecting layer in front of each output (`k=r`, its default): exact at every
+    /// point, at 1.25–1.3× the render cost.
+    #[default]
+    Layer,
+    /// The emitter carries it (`k=e`): a first mkillum pass without it (`k=n`), then `passes`
+    /// − 1 more, each on the octree of the one before, whose room's light is measured with
+    /// `options` (these passes' mkillum options): no extra surface, the render cost of no
+    /// reflection. Each pass adds one more bounce between the room and the window.
+    Emitter { options: Box<RenderOptions>, passes: usize },
+}
+
+impl Reflection {
+    /// The emitter carrying the reflection, two passes, the room's light measured with `options`.
+    pub fn emitter(options: RenderOptions) -> Reflection {
+        Reflection::Emitter { options: Box::new(options), passes: 2 }
+    }
+
+    /// mkillum passes, and each pass's `k=` (none: mkillum's default).
+    fn passes(&self) -> Vec<&'static str> {
+        match self {
+            Reflection::Layer => vec![""],
+            Reflection::Emitter { passes, .. } => std::iter::once(" k=n").chain(std::iter::repeat_n(" k=e", passes.max(&2) - 1)).collect(),
+        }
+    }
 }
 
 /// Looks for this crate's `mkillum` binary: `$CFSRAD_MKILLUM`, then next to the running
@@ -52,7 +83,7 @@ impl Scene {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let dir = dir.canonicalize().map_err(io_err(dir))?;
         let mut timings = Vec::new();
-        let (sky, mut files) = self.write_files(engine, &dir, &mut timings)?;
+        let (sky, files) = self.write_files(engine, &dir, &mut timings)?;
         let cfs = self.cfs_surfaces()?;
         let cwd = self.root.clone().unwrap_or_else(|| dir.clone());
         let mut search: Vec<PathBuf> = self.root.iter().cloned().collect();
@@ -68,20 +99,35 @@ impl Scene {
             window: cfs[0].0.clone(),
             what: "cannot find cfsrad's mkillum program (set CFSRAD_MKILLUM)".into(),
         })?;
-        let run = MkillumRun { engine, prog: &prog, options: &opts.mkillum_options, octree: &base, dir: &dir };
         let bases = data_bases(&cfs);
-        for ((name, text), data_base) in cfs.iter().zip(&bases) {
+        let passes = opts.reflection.passes();
+        let (mut octree, scene_search) = (base, search.clone());
+        for (pass, k) in passes.iter().enumerate() {
+            let options = match (&opts.reflection, pass) {
+                (Reflection::Emitter { options, .. }, 1..) => options.as_ref(),
+                _ => &opts.mkillum_options,
+            };
+            let run = MkillumRun { engine, prog: &prog, options, octree: &octree, dir: &dir, pass };
+            // A later pass's octree holds the previous pass's output: its data files' directories.
+            let raypath = search.clone();
+            let (mut pass_files, mut pass_search) = (files.clone(), scene_search.clone());
+            for ((name, text), data_base) in cfs.iter().zip(&bases) {
+                let t = Instant::now();
+                let rp = if pass == 0 { &pass_search } else { &raypath };
+                let w = run.window(name, &format!("#@mkillum f={data_base}{k}\n{text}"), rp, &pass_search)?;
+                pass_files.extend(w.illum);
+                let label = if pass == 0 { name.clone() } else { format!("{name} (pass {})", pass + 1) };
+                mkillum_log.push((label.clone(), w.log));
+                pass_search.push(w.dir);
+                timings.push((format!("mkillum {label}"), t.elapsed()));
+            }
             let t = Instant::now();
-            let w = run.window(name, &format!("#@mkillum f={data_base}\n{text}"), &search)?;
-            files.extend(w.illum);
-            mkillum_log.push((name.clone(), w.log));
-            search.push(w.dir);
-            timings.push((format!("mkillum {name}"), t.elapsed()));
+            let last = pass + 1 == passes.len();
+            octree = dir.join(if last { "scene.oct".to_string() } else { format!("pass{}.oct", pass + 1) });
+            oconv(engine, &cwd, &pass_files, &pass_search, &octree)?;
+            timings.push((if last { "oconv with mkillum output".to_string() } else { format!("oconv, pass {}", pass + 1) }, t.elapsed()));
+            search = pass_search;
         }
-        let t = Instant::now();
-        let octree = dir.join("scene.oct");
-        oconv(engine, &cwd, &files, &search, &octree)?;
-        timings.push(("oconv with mkillum output".to_string(), t.elapsed()));
         Ok(Built {
             dir,
             octree,
@@ -135,6 +181,8 @@ struct MkillumRun<'a> {
     octree: &'a Path,
     /// The scene's directory.
     dir: &'a Path,
+    /// 0 for the first pass.
+    pass: usize,
 }
 
 /// What mkillum made of one window.
@@ -148,17 +196,23 @@ struct Window {
 }
 
 impl MkillumRun<'_> {
-    fn window(&self, name: &str, text: &str, search: &[PathBuf]) -> Result<Window, Error> {
+    /// mkillum for one window, its data files' directory on `raypath` (with the octree's) and
+    /// checked against those in `earlier`.
+    fn window(&self, name: &str, text: &str, raypath: &[PathBuf], earlier: &[PathBuf]) -> Result<Window, Error> {
         let input = write_file(self.dir, &format!("{name}_cfs.rad"), text)?;
-        // A fresh directory per window: mkillum never overwrites its data files.
-        let wdir = self.dir.join(format!("mkillum_{name}"));
+        // A fresh directory per window and pass: mkillum never overwrites its data files, and
+        // a later pass renders the earlier one's.
+        let wdir = match self.pass {
+            0 => self.dir.join(format!("mkillum_{name}")),
+            p => self.dir.join(format!("mkillum_{name}_pass{}", p + 1)),
+        };
         if wdir.exists() {
             std::fs::remove_dir_all(&wdir).map_err(io_err(&wdir))?;
         }
         std::fs::create_dir_all(&wdir).map_err(io_err(&wdir))?;
-        let (out, log) = run_mkillum(self.engine, self.prog, self.options, self.octree, &input, &wdir, search)
+        let (out, log) = run_mkillum(self.engine, self.prog, self.options, self.octree, &input, &wdir, raypath)
             .map_err(|what| Error::Mkillum { window: name.to_string(), what })?;
-        check_names(&wdir, search).map_err(|what| Error::Mkillum { window: name.to_string(), what })?;
+        check_names(&wdir, earlier).map_err(|what| Error::Mkillum { window: name.to_string(), what })?;
         let illum = write_file(self.dir, &format!("{name}_illum.rad"), &out)?;
         // oconv warns about a file with no objects, which the scene treats as an error.
         let illum = (!out.starts_with(NO_LIGHT)).then_some(illum);

@@ -42,7 +42,7 @@ use crate::picture;
 use crate::radiance::gensky::Gensky;
 use crate::radiance;
 
-pub use build::{BuildOptions, Built, find_mkillum};
+pub use build::{BuildOptions, Built, Reflection, find_mkillum};
 pub use geometry::{MkillumSettings, Pane, Room, Window};
 pub use sensors::{Grid, GridValues};
 pub use text::glass_transmissivity;
