@@ -467,4 +467,18 @@ mod tests {
         assert!(o.messages[0].contains("w=f"), "{:?}", o.messages);
         assert_eq!(st.block, Block::Front);
     }
+
+    #[test]
+    fn reflection_choice() {
+        let mut st = Settings::default();
+        assert_eq!(st.reflect, Reflect::Layer);
+        for (v, r) in [("e", Reflect::Emitter), ("n", Reflect::None), ("r", Reflect::Layer)] {
+            assert_eq!(apply_line(&format!("k={v}"), &mut st).errors, 0);
+            assert_eq!(st.reflect, r);
+        }
+        let o = apply_line("k=x", &mut st);
+        assert_eq!(o.errors, 1);
+        assert!(o.messages[0].contains("k=e"), "{:?}", o.messages);
+        assert_eq!(st.reflect, Reflect::Layer);
+    }
 }
