@@ -423,6 +423,18 @@ fn cfsrad_run_writes_its_outputs_whole_or_not_at_all() {
     for f in ["in.png", "in_luminance.png"] {
         assert!(image::open(out.join(f)).is_ok(), "{f}");
     }
+    // The emitter carrying the reflection: a second mkillum pass, said in results.json.
+    let out3 = d.path().join("out3");
+    let o = run(&["--reflection", "emitter"], &out3);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r3: serde_json::Value = serde_json::from_slice(&std::fs::read(out3.join("results.json")).unwrap()).unwrap();
+    assert_eq!(r3["settings"]["reflection"]["emitter"]["passes"], 2, "{}", r3["settings"]);
+    assert!(r3["times_s"].as_array().unwrap().iter().any(|t| t["step"].as_str().unwrap_or("").contains("(pass 2)")), "{}", r3["times_s"]);
+    assert_eq!(r["settings"]["reflection"], "layer");
+    let o = run(&["--reflection", "sideways"], &d.path().join("out4"));
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("expected layer or emitter"));
+    assert!(!d.path().join("out4").exists());
     // A variant that does not load: an error naming it, and no output directory.
     write(d.path(), "bad.xml", "<WindowElement>");
     let out2 = d.path().join("out2");

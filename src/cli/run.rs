@@ -42,6 +42,11 @@ pub struct Args {
     /// and 512, --quick 256 and 256).
     #[arg(long)]
     pub ad: Option<u32>,
+    /// How a CFS window reflects the room's light (its file's Reflection Back): layer (a
+    /// reflecting surface in front of mkillum's output) or emitter (the output carries it,
+    /// from a second mkillum pass: the render costs what it does without reflection).
+    #[arg(long, default_value = "layer")]
+    pub reflection: String,
     /// No progress on standard error.
     #[arg(long)]
     pub no_progress: bool,
@@ -49,6 +54,11 @@ pub struct Args {
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
     let method = Method::parse(&a.method).ok_or_else(|| anyhow::anyhow!("--method {}: expected mkillum, bsdf or auto", a.method))?;
+    let emitter = match a.reflection.as_str() {
+        "layer" => false,
+        "emitter" => true,
+        r => anyhow::bail!("--reflection {r}: expected layer or emitter"),
+    };
     let engine = crate::engine::Engine::ensure()?;
     let mut model = crate::model::Model::load(&a.model)?;
     let sky = match (&a.sky, &a.weather, &a.at) {
@@ -57,7 +67,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         _ => anyhow::bail!("give --sky SKY.rad, or --weather FILE --at M/D/H"),
     };
     let variants = run::parse_variants(&model, &a.variant)?;
-    let opts = Options { method, settings: Settings::new(a.quick).ambient(a.ab, a.ad), variants };
+    let opts = Options { method, settings: Settings::new(a.quick).ambient(a.ab, a.ad).reflection(emitter), variants };
     let pb = ProgressBar::with_draw_target(None, if a.no_progress { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() });
     pb.set_style(ProgressStyle::with_template("{spinner} {elapsed:>4} {msg}").unwrap());
     pb.enable_steady_tick(Duration::from_millis(200));

@@ -73,6 +73,8 @@ pub struct Settings {
     /// Our mkillum program; None: `scene::find_mkillum` (CFSRAD_MKILLUM, beside the running
     /// program). The Python package names its `cfsrad-mkillum` script here.
     pub mkillum_program: Option<PathBuf>,
+    /// How the CFS windows' room side reflects (`cfsrad run --reflection`).
+    pub reflection: crate::scene::Reflection,
 }
 
 impl Settings {
@@ -86,15 +88,22 @@ impl Settings {
         self
     }
 
+    /// `--reflection emitter`: the mkillum output carries the room-side reflection, the room's
+    /// light measured with the grids' options in a second mkillum pass (docs/mkillum.md).
+    pub fn reflection(mut self, emitter: bool) -> Settings {
+        self.reflection = if emitter { crate::scene::Reflection::emitter(self.grid.clone()) } else { crate::scene::Reflection::Layer };
+        self
+    }
+
     /// The settings `cfsrad run` and the demo use (`quick`: small pictures, few samples).
     pub fn new(quick: bool) -> Settings {
         let amb = |ab, ad, as_, aa, ar| RenderOptions { ab: Some(ab), ad: Some(ad), as_: Some(as_), aa: Some(aa), ar: Some(ar), lw: Some(1e-4), ..Default::default() };
         let mkillum_options = RenderOptions { ab: Some(0), ..Default::default() };
         let mk = |samples| MkillumSettings { samples, ..Default::default() };
         if quick {
-            Settings { x: 200, y: 150, render: amb(1, 256, 64, 0.2, 32), grid: amb(2, 256, 64, 0.15, 64), mkillum: mk(500), mkillum_options, mkillum_program: None }
+            Settings { x: 200, y: 150, render: amb(1, 256, 64, 0.2, 32), grid: amb(2, 256, 64, 0.15, 64), mkillum: mk(500), mkillum_options, mkillum_program: None, reflection: Default::default() }
         } else {
-            Settings { x: 400, y: 300, render: amb(2, 512, 128, 0.15, 64), grid: amb(2, 1024, 256, 0.1, 128), mkillum: mk(40000), mkillum_options, mkillum_program: None }
+            Settings { x: 400, y: 300, render: amb(2, 512, 128, 0.15, 64), grid: amb(2, 1024, 256, 0.1, 128), mkillum: mk(40000), mkillum_options, mkillum_program: None, reflection: Default::default() }
         }
     }
 }

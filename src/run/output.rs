@@ -62,6 +62,10 @@ pub fn write_into(dir: &Path, model: &Model, m: &Moment, opts: &Options) -> anyh
             "render": pr_args(pr, &st.render),
             "picture": [st.x, st.y],
             "mkillum_rtrace": st.mkillum_options.to_args().join(" "),
+            "reflection": match &st.reflection {
+                crate::scene::Reflection::Layer => json!("layer"),
+                crate::scene::Reflection::Emitter { options, passes } => json!({"emitter": {"passes": passes, "rtrace": options.to_args().join(" ")}}),
+            },
         },
         "windows": pr.windows,
         "plain_windows": model.plain_windows().map(|w| w.name.clone()).collect::<Vec<_>>(),

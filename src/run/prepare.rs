@@ -94,7 +94,7 @@ pub fn prepare_with(engine: &Engine, model: &mut Model, sky: &MomentSky, opts: &
     };
     crate::interrupt::check()?;
     progress(if method == Method::Bsdf { "building the scene (BSDF material)" } else { "building the scene (mkillum)" });
-    let bo = BuildOptions { mkillum: st.mkillum_program.clone(), mkillum_options: st.mkillum_options.clone(), ..Default::default() };
+    let bo = BuildOptions { mkillum: st.mkillum_program.clone(), mkillum_options: st.mkillum_options.clone(), reflection: st.reflection.clone() };
     let built = scene.build(engine, &work.join("scene"), &bo).context("building the moment's scene")?;
     timings.extend(built.timings.iter().map(|(k, d)| (k.clone(), d.as_secs_f64())));
     let mut warnings = report.warnings;
