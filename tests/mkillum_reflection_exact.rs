@@ -284,6 +284,7 @@ fn the_emitter_carries_the_exact_answers_first_pass_reflection() {
     let (o_with, _) = render(&dir, &oct, "8", "8192");
     let note = std::fs::read_to_string(dir.join("upper_illum.rad")).unwrap();
     assert!(!note.contains(".refl"), "k=e writes no layer");
+    assert!(note.contains("\n# k=e: "), "the second pass carried the reflection:\n{note}");
     let (oct, dir) = ours(&d.path().join("without"), &without);
     let (o_without, _) = render(&dir, &oct, "8", "8192");
     let ours_share = 100.0 * (mean(&o_with) / mean(&o_without) - 1.0);

@@ -179,6 +179,21 @@ fn office_study() {
         eprintln!("ours ({s}): {t:.1} s CPU");
         rows.push((format!("mkillum, layer {s}"), e, t));
     }
+    // The emitter carrying the reflection (k=e): a second pass on the octree of the first
+    // output without the layer; new data file names (the first pass's are in use).
+    let input = format!("#@mkillum i=void c=d d=blinds_r.xml s=1000 l+ m=bl_mat k=e\nvoid {UPPER}#@mkillum d=shade_r.xml m=sh_mat\nvoid {LOWER}");
+    std::fs::write(dir.join("win_e.rad"), input).unwrap();
+    let ad_e = std::env::var("AD_EMITTER").unwrap_or_else(|_| "1024".into());
+    let t0 = cfsrad::cputime::cpu_seconds();
+    let out = cm::run_ours(dir, &["-u-", "-ab", "6", "-ad", &ad_e, "-aa", "0", "-lw", &lw], "ours_n.oct", "win_e.rad");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    eprintln!("mkillum k=e pass: {:.1} s CPU", cfsrad::cputime::cpu_seconds() - t0);
+    let text = String::from_utf8(out.stdout).unwrap();
+    eprintln!("{}", text.lines().filter(|l| l.starts_with("# k=e")).collect::<Vec<_>>().join("\n"));
+    std::fs::write(dir.join("ours_e.rad"), &text).unwrap();
+    let eoct = cm::oconv(dir, &["office.rad", "ours_e.rad"], "ours_e.oct");
+    let (e, t) = office_render(dir, &eoct, &pts, &["-ab", "6", "-ad", &ad, "-as", "0", "-lw", &lw]);
+    rows.push(("mkillum, emitter (k=e)".to_string(), e, t));
     let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
     let row = |e: &[f64], r: usize| mean(&e[4 * r..4 * r + 4]);
     let (runs, aa) = (std::env::var("RUNS").unwrap_or_else(|_| "1".into()), std::env::var("AA").unwrap_or_else(|_| "0".into()));
@@ -194,5 +209,8 @@ fn office_study() {
     eprintln!("ours with the layer / BSDF material with the blocks: {}", ratio(2, 0));
     eprintln!("ours without the layer (today) / BSDF material with the blocks: {}", ratio(3, 0));
     eprintln!("ours without / BSDF material without the blocks: {}", ratio(3, 1));
-    eprintln!("render cost, ours with the layer / without: {:.3}", rows[2].2 / rows[3].2);
+    eprintln!("ours, emitter / BSDF material with the blocks: {}", ratio(4, 0));
+    eprintln!("ours, emitter / ours without: {}", ratio(4, 3));
+    eprintln!("ours, layer / ours without: {}", ratio(2, 3));
+    eprintln!("render cost, ours with the layer / without: {:.3}, the emitter / without: {:.3}", rows[2].2 / rows[3].2, rows[4].2 / rows[3].2);
 }

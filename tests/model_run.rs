@@ -423,13 +423,15 @@ fn cfsrad_run_writes_its_outputs_whole_or_not_at_all() {
     for f in ["in.png", "in_luminance.png"] {
         assert!(image::open(out.join(f)).is_ok(), "{f}");
     }
-    // The emitter carrying the reflection: a second mkillum pass, said in results.json.
+    // The emitter carrying the reflection, said in results.json; this file reflects nothing on
+    // its room side, so the second mkillum pass is not run.
     let out3 = d.path().join("out3");
     let o = run(&["--reflection", "emitter"], &out3);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r3: serde_json::Value = serde_json::from_slice(&std::fs::read(out3.join("results.json")).unwrap()).unwrap();
     assert_eq!(r3["settings"]["reflection"]["emitter"]["passes"], 2, "{}", r3["settings"]);
-    assert!(r3["times_s"].as_array().unwrap().iter().any(|t| t["step"].as_str().unwrap_or("").contains("(pass 2)")), "{}", r3["times_s"]);
+    assert!(!r3["times_s"].as_array().unwrap().iter().any(|t| t["step"].as_str().unwrap_or("").contains("(pass 2)")), "{}", r3["times_s"]);
+    assert_eq!(std::fs::read_to_string(out3.join("wp.csv")).unwrap(), csv, "no reflection to carry: the same lux");
     assert_eq!(r["settings"]["reflection"], "layer");
     let o = run(&["--reflection", "sideways"], &d.path().join("out4"));
     assert!(!o.status.success());

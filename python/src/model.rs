@@ -76,6 +76,8 @@ impl Model {
     /// progress: True prints each step to sys.stderr (a line per step, with the elapsed
     /// time); a callable gets each step's message (a str) as it starts; an exception it
     /// raises stops the run and is raised from run().
+    /// reflection: "layer" (default) or "emitter", as `cfsrad run --reflection`: how a CFS
+    /// window reflects the room's light when its file has a `Reflection Back` block.
     /// settings: ab=, ad= as `cfsrad run --ab --ad` (the grids' rtrace and the pictures'
     /// rpict; None of them: the defaults, or --quick's).
     ///
@@ -83,7 +85,7 @@ impl Model {
     /// room side found); every failure raises cfsrad.Error with the command line's message.
     /// Ctrl-C stops the engine's programs and raises KeyboardInterrupt; nothing partial is
     /// left in `out` (an earlier run's directory there is kept).
-    #[pyo3(signature = (sky=None, weather=None, at=None, method="mkillum", out=None, quick=false, variants=None, progress=None, **settings))]
+    #[pyo3(signature = (sky=None, weather=None, at=None, method="mkillum", out=None, quick=false, variants=None, progress=None, reflection="layer", **settings))]
     #[allow(clippy::too_many_arguments)]
     fn run(
         &self,
@@ -96,13 +98,14 @@ impl Model {
         quick: bool,
         variants: Option<&Bound<'_, PyDict>>,
         progress: Option<&Bound<'_, PyAny>>,
+        reflection: &str,
         settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<crate::run::Moment> {
         let mut vs = Vec::new();
         for (k, v) in variants.into_iter().flat_map(|d| d.iter()) {
             vs.push((k.extract::<String>()?, v.extract::<PathBuf>()?));
         }
-        let a = crate::run::RunArgs { sky: crate::run::sky_arg(sky)?, weather, at, method: method.to_string(), out, quick, variants: vs, ambient: crate::run::ambient(settings)? };
+        let a = crate::run::RunArgs { sky: crate::run::sky_arg(sky)?, weather, at, method: method.to_string(), out, quick, variants: vs, ambient: crate::run::ambient(settings)?, reflection: reflection.to_string() };
         crate::run::run(py, self, a, progress)
     }
 

@@ -153,6 +153,8 @@ pub struct RunArgs {
     pub variants: Vec<(String, PathBuf)>,
     /// `ab=`, `ad=` as `cfsrad run --ab --ad`.
     pub ambient: (Option<u32>, Option<u32>),
+    /// `reflection=` as `cfsrad run --reflection`.
+    pub reflection: String,
 }
 
 /// `Model.run`'s keyword settings, as the command line's options.
@@ -184,6 +186,11 @@ fn moment_sky(engine: &cfsrad::engine::Engine, model: &cfsrad::model::Model, a: 
 /// Runs the moment (see `Model.run`'s docstring in model.rs).
 pub fn run(py: Python<'_>, model: &crate::model::Model, a: RunArgs, progress: Option<&Bound<'_, PyAny>>) -> PyResult<Moment> {
     let method = Method::parse(&a.method).ok_or_else(|| Error::new_err(format!("method '{}': expected mkillum, bsdf or auto", a.method)))?;
+    let emitter = match a.reflection.as_str() {
+        "layer" => false,
+        "emitter" => true,
+        r => return Err(Error::new_err(format!("reflection='{r}': expected 'layer' or 'emitter'"))),
+    };
     let progress = Progress::from_arg(progress)?;
     let failed: Mutex<Option<PyErr>> = Mutex::new(None);
     let mkillum = mkillum_program(py)?;
@@ -193,7 +200,7 @@ pub fn run(py: Python<'_>, model: &crate::model::Model, a: RunArgs, progress: Op
         let sky = moment_sky(engine, &m, &a)?;
         let specs: Vec<String> = a.variants.iter().map(|(w, f)| format!("{w}={}", f.display())).collect();
         let variants = lib::parse_variants(&m, &specs)?;
-        let mut settings = Settings::new(a.quick).ambient(a.ambient.0, a.ambient.1);
+        let mut settings = Settings::new(a.quick).ambient(a.ambient.0, a.ambient.1).reflection(emitter);
         settings.mkillum_program = mkillum.clone();
         let opts = Options { method, settings, variants };
         // Without out= the run's files go to a temporary directory removed at the end.

@@ -128,6 +128,15 @@ def test_run_with_your_ambient_settings_gives_the_cli_numbers(tmp_path, redirect
     default = m.run(sky=sky, quick=True)
     assert "-ab 2" in default.results["settings"]["grid"]
     assert default.illuminance["floor"].mean() > r.illuminance["floor"].mean()
+    # The reflection carried by the emitter: the command line's numbers too.
+    cli("run", "--model", toml, "--sky", sky, "--quick", "--ab", 1, "--ad", 128, "--reflection", "emitter", "--no-progress", "--out", tmp_path / "cli_e")
+    e = m.run(sky=sky, quick=True, ab=1, ad=128, reflection="emitter")
+    csv = (tmp_path / "cli_e" / "floor.csv").read_text()
+    assert [f"{v:.3f}" for v in e.illuminance["floor"]] == [line.rsplit(",", 1)[1] for line in csv.splitlines()[1:]]
+    assert e.results["settings"]["reflection"]["emitter"]["passes"] == 2
+    assert r.results["settings"]["reflection"] == "layer"
+    with pytest.raises(cfsrad.Error, match=r"reflection='mirror': expected 'layer' or 'emitter'"):
+        m.run(sky=sky, quick=True, reflection="mirror")
     with pytest.raises(cfsrad.Error, match=r"aa: not a setting of Model\.run \(ab, ad\)"):
         m.run(sky=sky, quick=True, aa=0.1)
     with pytest.raises(cfsrad.Error, match=r"ab=-1: expected a whole number"):

@@ -50,9 +50,13 @@ impl Mkillum<'_> {
         let inc = self.incoming(p, &surf, &frame, &matrix.cols, &st)?;
         let rgb = rgb.filter(|_| st.colour != options::Colour::None);
         let mut rad = through(&matrix, rgb.as_deref(), &inc.e);
-        let refl = refl.filter(|_| st.reflect != options::Reflect::None);
-        let carried = match &refl {
+        let note = match &refl {
             Some(r) if st.reflect == options::Reflect::Emitter => Some(self.carry_reflection(p, &surf, &frame, r, &st, &mut rad)?),
+            // Said, so that a scene builder knows a k=e pass has something to carry.
+            Some(r) if st.reflect == options::Reflect::None => Some(format!(
+                "\n# k=n: {}'s file reflects rho = {:.4} on its room side (Reflection Back), left out\n",
+                p.name, r.grey
+            )),
             _ => None,
         };
         self.bsdf_done.push((p.name.clone(), inc.sources.clone()));
@@ -65,7 +69,7 @@ impl Mkillum<'_> {
         };
         match output::emit(&em, &mut self.namer, Path::new(".")) {
             Some(e) => {
-                if let Some(note) = carried {
+                if let Some(note) = note {
                     self.out().push_str(&note);
                 }
                 self.out().push_str(&e.text);

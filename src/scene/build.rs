@@ -29,7 +29,9 @@ pub enum Reflection {
     /// The emitter carries it (`k=e`): a first mkillum pass without it (`k=n`), then `passes`
     /// − 1 more, each on the octree of the one before, whose room's light is measured with
     /// `options` (these passes' mkillum options): no extra surface, the render cost of no
-    /// reflection. Each pass adds one more bounce between the room and the window.
+    /// reflection. Each pass adds one more bounce between the room and the window. When no
+    /// window's file reflects (mkillum's `k=n` output says none left a reflection out), the
+    /// first pass is the last.
     Emitter { options: Box<RenderOptions>, passes: usize },
 }
 
@@ -111,10 +113,13 @@ impl Scene {
             // A later pass's octree holds the previous pass's output: its data files' directories.
             let raypath = search.clone();
             let (mut pass_files, mut pass_search) = (files.clone(), scene_search.clone());
+            // Whether a later pass has anything to carry: a file that reflects (mkillum's k=n says so).
+            let mut reflects = false;
             for ((name, text), data_base) in cfs.iter().zip(&bases) {
                 let t = Instant::now();
                 let rp = if pass == 0 { &pass_search } else { &raypath };
                 let w = run.window(name, &format!("#@mkillum f={data_base}{k}\n{text}"), rp, &pass_search)?;
+                reflects |= w.reflects;
                 pass_files.extend(w.illum);
                 let label = if pass == 0 { name.clone() } else { format!("{name} (pass {})", pass + 1) };
                 mkillum_log.push((label.clone(), w.log));
@@ -122,11 +127,14 @@ impl Scene {
                 timings.push((format!("mkillum {label}"), t.elapsed()));
             }
             let t = Instant::now();
-            let last = pass + 1 == passes.len();
+            let last = pass + 1 == passes.len() || !reflects;
             octree = dir.join(if last { "scene.oct".to_string() } else { format!("pass{}.oct", pass + 1) });
             oconv(engine, &cwd, &pass_files, &pass_search, &octree)?;
             timings.push((if last { "oconv with mkillum output".to_string() } else { format!("oconv, pass {}", pass + 1) }, t.elapsed()));
             search = pass_search;
+            if last {
+                break;
+            }
         }
         Ok(Built {
             dir,
@@ -193,6 +201,9 @@ struct Window {
     log: String,
     /// Its data files' directory.
     dir: PathBuf,
+    /// mkillum's output says the file reflects on the room side and this pass left it out
+    /// (`k=n`) or carried it (`k=e`).
+    reflects: bool,
 }
 
 impl MkillumRun<'_> {
@@ -216,7 +227,8 @@ impl MkillumRun<'_> {
         let illum = write_file(self.dir, &format!("{name}_illum.rad"), &out)?;
         // oconv warns about a file with no objects, which the scene treats as an error.
         let illum = (!out.starts_with(NO_LIGHT)).then_some(illum);
-        Ok(Window { illum, log, dir: wdir })
+        let reflects = out.lines().any(|l| l.starts_with(REFLECTION_NOTES[0]) || l.starts_with(REFLECTION_NOTES[1]));
+        Ok(Window { illum, log, dir: wdir, reflects })
     }
 }
 
@@ -275,6 +287,9 @@ fn check_names(wdir: &Path, search: &[PathBuf]) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// How mkillum's output begins the comment on a room-side reflection it left out or carried.
+pub const REFLECTION_NOTES: [&str; 2] = ["# k=n: ", "# k=e: "];
 
 /// What a window's illum file says when mkillum wrote nothing for it.
 const NO_LIGHT: &str = "# mkillum wrote nothing: no light reached this window";
