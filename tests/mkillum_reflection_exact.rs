@@ -199,6 +199,9 @@ fn study() {
             let (share, e0, l) = exact_one_pass_share(&without, rho, h);
             let note = std::fs::read_to_string(dir.join("upper_illum.rad")).unwrap();
             eprintln!("{}", note.lines().find(|l| l.starts_with("# k=e")).unwrap_or("no k=e note"));
+            if let Ok(k) = std::env::var("PICT") {
+                eprintln!("emitter: rpict {:.1} s CPU (setting {k}, 96 px)", picture_cpu(&dir, &oct, k.parse().unwrap()));
+            }
             eprintln!("emitter, {p} passes (room light at -ab {ea} -ad {ed}): mean {:.4} rows {:.4?} ({t:.1} s CPU); exact after one pass: share {share:.2} % (Ē0 {e0:.4}, L {l:.4})", mean(&o), rows(&o));
         }
         if r == 0.0 && std::env::var("TWO_PASS").is_ok_and(|v| v == "1") {
