@@ -225,6 +225,8 @@ pub fn run_standalone(out: &Path, scene: &str, x: usize, h: f64) -> anyhow::Resu
     let methods = [
         (Method::BsdfMaterial, None),
         (Method::Mkillum { basis: OutputBasis::Epfl, interp: false, cell_mean: false }, Some(512)),
+        (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: false, cell_mean: false }, Some(512)),
+        (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: true, cell_mean: false }, Some(512)),
     ];
     let t = Instant::now();
     let (_, rows) = study(&ctx, &spec, &sol, &methods, x, &out, None)?;
@@ -249,13 +251,15 @@ pub struct ScenePictures {
 }
 
 /// The methods of the pictures: the BSDF material, mkillum EPFL and Klems and the upstream
-/// workaround at the middle of their ladders.
+/// workaround at the middle of their ladders. Klems with `x=i`: patch-constant, its sun patch
+/// on the office ceiling keeps it at 6.5 % RMS at the user setting, interpolated at 4.1 %
+/// (docs/pictures.md, "Klems with `x=i`").
 fn picture_methods(cfg: &Config) -> Vec<(Method, Option<u32>)> {
     let mid = |l: &[(u32, u32)]| l.get(l.len() / 2).map(|x| x.0);
     vec![
         (Method::BsdfMaterial, None),
         (Method::Mkillum { basis: OutputBasis::Epfl, interp: false, cell_mean: false }, mid(&cfg.mk_ladder)),
-        (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: false, cell_mean: false }, mid(&cfg.mk_ladder)),
+        (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: true, cell_mean: false }, mid(&cfg.mk_ladder)),
         (Method::Workaround { directions: 145 }, mid(&cfg.workaround_ladder)),
     ]
 }
