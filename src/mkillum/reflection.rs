@@ -130,11 +130,11 @@ pub const ROOM_DIRECTIONS: usize = 16;
 /// The irradiance (RGB) on the surface's room side, π times the mean radiance of rays into
 /// the room, cosine-distributed (stratified per point), from [`ROOM_POINTS`] random points
 /// moved [`offset`] into the room (so that the surface's own output, if the octree holds it,
-/// is behind them); upstream rtrace with mkillum's own options. Not rtrace `-I`: at a point
-/// in front of a `light` it gave 1.61 at the window's centre where the radiance it returns
-/// integrates to 1.03 (and 0.84 at `-dj 1`; the exact answer's radiance agrees with the rays,
-/// tests/mkillum_reflection_exact.rs). The light is the octree's: the room lit by the
-/// windows only if it holds their output.
+/// is behind them); upstream rtrace with mkillum's own options. Not rtrace `-I`: 1 cm in
+/// front of a `light`, one bounce of `-I` gave 1.61 where two bounces of rays integrate to
+/// 1.03 (and `-I` at `-dj 1` 0.84; the rays' radiance agrees with the exact answer's,
+/// docs/mkillum.md). The light is the octree's: the room lit by the windows only if it holds
+/// their output.
 pub fn room_light(engine: &Engine, args: &MkillumArgs, s: &Surface, frame: &Frame, seed: u64) -> Result<[f64; 3], Error> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let d = scale(s.normal, offset(s));
