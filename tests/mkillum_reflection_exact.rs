@@ -139,30 +139,12 @@ fn picture_cpu(dir: &Path, oct: &Path, k: usize) -> f64 {
     cfsrad::cputime::cpu_seconds() - t
 }
 
-/// The reflection carried by the emitter instead of a layer (a second pass; measured here, not
-/// built): the room's light on the window's room side in the scene without the layer, added
-/// to the (uniform, Lambertian-CFS) emitter as ρE/π. No second surface. `dir` holds the scene
-/// without the layer, `light_oct` is the octree whose room light is measured (that scene's
-/// for a first pass, the previous pass's for the next). Returns the octree.
-fn two_pass(dir: &Path, light_oct: &Path, rho: f64, ab: &str, ad: &str) -> PathBuf {
-    let w = cfsrad::bench::simple().upper;
-    let pts: Vec<([f64; 3], [f64; 3])> = (0..8)
-        .flat_map(|i| (0..3).map(move |k| (i, k)))
-        .map(|(i, k)| ([w.x0 + (w.x1 - w.x0) * (i as f64 + 0.5) / 8.0, 0.001, w.z0 + (w.z1 - w.z0) * (k as f64 + 0.5) / 3.0], [0.0, 1.0, 0.0]))
-        .collect();
-    let e = mean(&cm::irradiance(dir, light_oct, &pts, &["-ab", ab, "-ad", ad, "-as", "0", "-aa", "0", "-lw", "1e-5"]));
-    let c = rho * e / std::f64::consts::PI;
-    let text = std::fs::read_to_string(dir.join("upper_illum.rad")).unwrap();
-    let head = text.find("void light ").expect("a uniform light (the CFS is Lambertian)");
-    let a = head + text[head..].find("\n3 ").unwrap() + 1;
-    let b = a + text[a..].find('\n').unwrap();
-    let rgb: Vec<f64> = text[a + 2..b].split_whitespace().map(|v| v.parse().unwrap()).collect();
-    eprintln!("two passes: E on the window's room side {e:.4} W/m², the emitter {:.5} + ρE/π {c:.5}", rgb[1]);
-    let new = format!("3 {} {} {}", rgb[0] + c, rgb[1] + c, rgb[2] + c);
-    std::fs::write(dir.join("two_illum.rad"), format!("{}{new}{}", &text[..a], &text[b..])).unwrap();
-    let mut files: Vec<&str> = ["sky.rad", "room.rad", "glazing.rad"].into_iter().filter(|f| dir.join(f).exists()).collect();
-    files.push("two_illum.rad");
-    cm::oconv(dir, &files, "two.oct")
+/// The CFS with a `Reflection Back` block of `rho` and the same CFS without it, in `d`.
+fn cfs_pair(d: &Path, rho: f64) -> (PathBuf, PathBuf) {
+    let (with, without) = (d.join("with.xml"), d.join("without.xml"));
+    write_cfs(&with, Some(rho));
+    write_cfs(&without, None);
+    (with, without)
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -181,9 +163,7 @@ fn study() {
     let rho: f64 = env("RHO", "0.45").parse().unwrap();
     let h: f64 = env("H", "0.25").parse().unwrap();
     let d = tempfile::tempdir().unwrap();
-    let (with, without) = (d.path().join("with.xml"), d.path().join("without.xml"));
-    write_cfs(&with, Some(rho));
-    write_cfs(&without, None);
+    let (with, without) = cfs_pair(d.path(), rho);
     for (label, xml, r) in [("with the block", &with, rho), ("without", &without, 0.0)] {
         let e = exact(&without, r, h);
         let (oct, dir) = ours(&d.path().join(format!("s{r}")), xml);
@@ -203,15 +183,6 @@ fn study() {
                 eprintln!("emitter: rpict {:.1} s CPU (setting {k}, 96 px)", picture_cpu(&dir, &oct, k.parse().unwrap()));
             }
             eprintln!("emitter, {p} passes (room light at -ab {ea} -ad {ed}): mean {:.4} rows {:.4?} ({t:.1} s CPU); exact after one pass: share {share:.2} % (Ē0 {e0:.4}, L {l:.4})", mean(&o), rows(&o));
-        }
-        if r == 0.0 && std::env::var("TWO_PASS").is_ok_and(|v| v == "1") {
-            let mut light = oct.clone();
-            for pass in 2..4 {
-                light = two_pass(&dir, &light, rho, &ab, &ad);
-                let (t2, tt) = render(&dir, &light, &ab, &ad);
-                let rg: Vec<f64> = rows(&t2).iter().zip(rows(&o)).map(|(a, b)| 100.0 * (a / b - 1.0)).collect();
-                eprintln!("{pass} passes: mean {:.4} ({tt:.1} s CPU); adds {:+.2} % to the output without the layer, rows {rg:+.2?} %", mean(&t2), 100.0 * (mean(&t2) / mean(&o) - 1.0));
-            }
         }
         if let Ok(k) = std::env::var("PICT") {
             let k: usize = k.parse().unwrap();
@@ -248,9 +219,7 @@ fn study() {
 #[test]
 fn the_layer_adds_the_exact_answers_reflection_in_a_lit_room() {
     let d = tempfile::tempdir().unwrap();
-    let (with, without) = (d.path().join("with.xml"), d.path().join("without.xml"));
-    write_cfs(&with, Some(0.45));
-    write_cfs(&without, None);
+    let (with, without) = cfs_pair(d.path(), 0.45);
     let e_with = exact(&without, 0.45, 0.25);
     let e_without = exact(&without, 0.0, 0.25);
     let (oct, dir) = ours(&d.path().join("with"), &with);
@@ -279,9 +248,7 @@ fn the_layer_adds_the_exact_answers_reflection_in_a_lit_room() {
 #[test]
 fn the_emitter_carries_the_exact_answers_first_pass_reflection() {
     let d = tempfile::tempdir().unwrap();
-    let (with, without) = (d.path().join("with.xml"), d.path().join("without.xml"));
-    write_cfs(&with, Some(0.45));
-    write_cfs(&without, None);
+    let (with, without) = cfs_pair(d.path(), 0.45);
     let (share, e0, l) = exact_one_pass_share(&without, 0.45, 0.25);
     let (oct, dir) = ours_with(&d.path().join("emitter"), &with, emitter(8, 256, 2));
     let (o_with, _) = render(&dir, &oct, "8", "8192");

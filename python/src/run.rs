@@ -186,22 +186,19 @@ fn moment_sky(engine: &cfsrad::engine::Engine, model: &cfsrad::model::Model, a: 
 /// Runs the moment (see `Model.run`'s docstring in model.rs).
 pub fn run(py: Python<'_>, model: &crate::model::Model, a: RunArgs, progress: Option<&Bound<'_, PyAny>>) -> PyResult<Moment> {
     let method = Method::parse(&a.method).ok_or_else(|| Error::new_err(format!("method '{}': expected mkillum, bsdf or auto", a.method)))?;
-    let emitter = match a.reflection.as_str() {
-        "layer" => false,
-        "emitter" => true,
-        r => return Err(Error::new_err(format!("reflection='{r}': expected 'layer' or 'emitter'"))),
-    };
+    let mut settings = Settings::new(a.quick)
+        .ambient(a.ambient.0, a.ambient.1)
+        .reflection(&a.reflection)
+        .ok_or_else(|| Error::new_err(format!("reflection='{}': expected 'layer' or 'emitter'", a.reflection)))?;
     let progress = Progress::from_arg(progress)?;
     let failed: Mutex<Option<PyErr>> = Mutex::new(None);
-    let mkillum = mkillum_program(py)?;
+    settings.mkillum_program = mkillum_program(py)?;
     let r = interruptible(py, || {
         let engine = cfsrad::engine::Engine::ensure()?;
         let mut m = model.get();
         let sky = moment_sky(engine, &m, &a)?;
         let specs: Vec<String> = a.variants.iter().map(|(w, f)| format!("{w}={}", f.display())).collect();
         let variants = lib::parse_variants(&m, &specs)?;
-        let mut settings = Settings::new(a.quick).ambient(a.ambient.0, a.ambient.1).reflection(emitter);
-        settings.mkillum_program = mkillum.clone();
         let opts = Options { method, settings, variants };
         // Without out= the run's files go to a temporary directory removed at the end.
         let tmp = tempfile::tempdir()?;

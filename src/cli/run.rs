@@ -54,11 +54,8 @@ pub struct Args {
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
     let method = Method::parse(&a.method).ok_or_else(|| anyhow::anyhow!("--method {}: expected mkillum, bsdf or auto", a.method))?;
-    let emitter = match a.reflection.as_str() {
-        "layer" => false,
-        "emitter" => true,
-        r => anyhow::bail!("--reflection {r}: expected layer or emitter"),
-    };
+    let settings = Settings::new(a.quick).ambient(a.ab, a.ad).reflection(&a.reflection);
+    let settings = settings.ok_or_else(|| anyhow::anyhow!("--reflection {}: expected layer or emitter", a.reflection))?;
     let engine = crate::engine::Engine::ensure()?;
     let mut model = crate::model::Model::load(&a.model)?;
     let sky = match (&a.sky, &a.weather, &a.at) {
@@ -67,7 +64,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         _ => anyhow::bail!("give --sky SKY.rad, or --weather FILE --at M/D/H"),
     };
     let variants = run::parse_variants(&model, &a.variant)?;
-    let opts = Options { method, settings: Settings::new(a.quick).ambient(a.ab, a.ad).reflection(emitter), variants };
+    let opts = Options { method, settings, variants };
     let pb = ProgressBar::with_draw_target(None, if a.no_progress { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() });
     pb.set_style(ProgressStyle::with_template("{spinner} {elapsed:>4} {msg}").unwrap());
     pb.enable_steady_tick(Duration::from_millis(200));

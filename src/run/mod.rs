@@ -88,11 +88,16 @@ impl Settings {
         self
     }
 
-    /// `--reflection emitter`: the mkillum output carries the room-side reflection, the room's
-    /// light measured with the grids' options in a second mkillum pass (docs/mkillum.md).
-    pub fn reflection(mut self, emitter: bool) -> Settings {
-        self.reflection = if emitter { crate::scene::Reflection::emitter(self.grid.clone()) } else { crate::scene::Reflection::Layer };
-        self
+    /// `--reflection layer|emitter` (None for another name): with `emitter` the mkillum output
+    /// carries the room-side reflection, the room's light measured with the grids' options in
+    /// a second mkillum pass (docs/mkillum.md). Call after [`Settings::ambient`].
+    pub fn reflection(mut self, name: &str) -> Option<Settings> {
+        self.reflection = match name {
+            "layer" => crate::scene::Reflection::Layer,
+            "emitter" => crate::scene::Reflection::emitter(self.grid.clone()),
+            _ => return None,
+        };
+        Some(self)
     }
 
     /// The settings `cfsrad run` and the demo use (`quick`: small pictures, few samples).
