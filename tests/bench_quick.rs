@@ -56,6 +56,15 @@ fn tiny_study_is_complete_and_auto_meets_its_target() {
     let b: Vec<f64> = office.rows.iter().filter(|r| r.method == "bsdf-material").map(|r| r.rmse_rel).collect();
     assert!(b[b.len() - 1] < b[0], "{b:?}");
 
+    // Each time to a target is also divided by the workaround's for the same target.
+    for q in office.ratios.iter().filter(|q| q.target == office.ratios[0].target) {
+        let w = office.ratios.iter().find(|x| x.method == "upstream-workaround" && x.target == q.target).and_then(|x| x.seconds);
+        match (q.seconds, w) {
+            (Some(t), Some(w)) => assert!((q.ratio_workaround.unwrap() - t / w).abs() < 1e-12, "{q:?}"),
+            _ => assert!(q.ratio_workaround.is_none(), "{q:?}"),
+        }
+    }
+
     charts_and_report_exist(&out, rows.len());
     stability_finds_the_physics(&s);
 }
@@ -111,7 +120,7 @@ fn charts_and_report_exist(out: &std::path::Path, nrows: usize) {
     let svg = std::fs::read_to_string(out.join("pareto.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.matches("<circle").count() >= nrows, "svg without points");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert!(html.contains("ratio against the BSDF material") && html.contains("cfsrad bench --quick --only sweep"));
+    assert!(html.contains("ratios against the BSDF material and the upstream workaround") && html.contains("× workaround") && html.contains("cfsrad bench --quick --only sweep"));
 }
 
 #[test]

@@ -98,6 +98,8 @@ pub struct Config {
     pub radiosity_h: Option<f64>,
     /// Width of the pictures against the exact picture (0: none; needs `radiosity_h`).
     pub picture_x: u32,
+    /// Width of the one wider picture row (the office, the cheap setting; 0: none).
+    pub picture_wide_x: u32,
 }
 
 fn ser_bases<S: serde::Serializer>(v: &[OutputBasis], s: S) -> Result<S::Ok, S::Error> {
@@ -144,6 +146,7 @@ impl Config {
             grid_ds: None,
             radiosity_h: Some(0.25),
             picture_x: 256,
+            picture_wide_x: 512,
         }
     }
 
@@ -187,6 +190,7 @@ impl Config {
             grid_ds: None,
             radiosity_h: Some(0.25),
             picture_x: 256,
+            picture_wide_x: 512,
         }
     }
 
@@ -220,6 +224,7 @@ impl Config {
             grid_ds: None,
             radiosity_h: None,
             picture_x: 0,
+            picture_wide_x: 0,
         }
     }
 }

@@ -114,7 +114,7 @@ pub fn run(opts: &Options) -> anyhow::Result<Study> {
         let (r, sol) = run_scene(&ctx, cfg, &office_spec, &office_methods(cfg), &lumi, office_inc.as_ref(), &pr)?;
         study.scenes.push(r);
         if let Some(sol) = sol.filter(|_| cfg.picture_x > 0) {
-            study.pictures.push(pictures::for_scene(&ctx, cfg, &office_spec, &sol, &out, &pr)?);
+            study.pictures.extend(pictures::for_scene(&ctx, cfg, &office_spec, &sol, &out, &pr)?);
         }
     }
     if has(Part::Simple) {
@@ -136,9 +136,9 @@ pub fn run(opts: &Options) -> anyhow::Result<Study> {
 fn progress(opts: &Options) -> Progress {
     let cfg = &opts.config;
     let has = |p: Part| opts.parts.contains(&p);
-    let pictures_n = if cfg.picture_x > 0 && cfg.radiosity_h.is_some() { pictures::steps(cfg) } else { 0 };
-    let office_n = pictures_n + 1 + cfg.bsdf_ads.len() + cfg.mk_methods.len() * cfg.mk_ladder.len() + cfg.workaround_ladder.len() + cfg.targets.len();
-    let simple_n = pictures_n + 1 + cfg.simple_steps * 3 + 1 + 1;
+    let pictures_n = |scene| if cfg.picture_x > 0 && cfg.radiosity_h.is_some() { pictures::steps(cfg, scene) } else { 0 };
+    let office_n = pictures_n("office") + 1 + cfg.bsdf_ads.len() + cfg.mk_methods.len() * cfg.mk_ladder.len() + cfg.workaround_ladder.len() + cfg.targets.len();
+    let simple_n = pictures_n("simple") + 1 + cfg.simple_steps * 3 + 1 + 1;
     let sweep_n = cfg.sweep_steps * cfg.sweep_methods.len();
     let total = 1
         + if has(Part::Office) { office_n } else { 0 }
@@ -205,7 +205,7 @@ fn run_simple(ctx: &Ctx, cfg: &Config, lamb_xml: &[(OutputBasis, PathBuf)], out:
     let (r, sol) = run_scene(&sctx, &scfg, &spec, &methods, &lamb, Some(&inc), pr)?;
     study.scenes.push(r);
     if let Some(sol) = sol.filter(|_| cfg.picture_x > 0) {
-        study.pictures.push(pictures::for_scene(&sctx, cfg, &spec, &sol, out, pr)?);
+        study.pictures.extend(pictures::for_scene(&sctx, cfg, &spec, &sol, out, pr)?);
     }
     Ok(())
 }

@@ -103,6 +103,8 @@ pub struct PictureRow {
     pub scene: String,
     pub method: String,
     pub setting: String,
+    /// Picture width (pixels).
+    pub width: usize,
     pub prepare_wall_s: f64,
     pub render_wall_s: f64,
     pub wall_s: f64,
@@ -118,39 +120,59 @@ pub struct PictureRow {
 
 /// rpict settings a user would choose: the ambient cache on, `-u-`.
 pub fn user_settings() -> Vec<(String, crate::radiance::options::RenderOptions)> {
-    let o = |ab: u32, ad: u32, as_: u32, aa: f64, ar: u32| crate::radiance::options::RenderOptions {
-        ab: Some(ab),
-        ad: Some(ad),
-        as_: Some(as_),
-        aa: Some(aa),
-        ar: Some(ar),
-        lw: Some(1e-5),
-        uncorrelated: Some(false),
-        ..Default::default()
-    };
-    vec![
-        ("-ab 4 -ad 256 -as 128 -aa 0.2 -ar 32".into(), o(4, 256, 128, 0.2, 32)),
-        ("-ab 7 -ad 1024 -as 512 -aa 0.1 -ar 64".into(), o(7, 1024, 512, 0.1, 64)),
-    ]
+    vec![setting(4, 256, 128, 0.2, 32), setting(7, 1024, 512, 0.1, 64)]
 }
 
-/// Renders the scene with each method at each user setting and compares with the exact
-/// picture of `sol` (x × y pixels, the demo's view). Writes the PNGs in `out`.
+/// The bench's ladder: the two user settings with a rougher one below and one between, so
+/// that the times to 5 % and 2 % are bracketed by measured pictures rather than
+/// extrapolated from two.
+pub fn bench_settings() -> Vec<(String, crate::radiance::options::RenderOptions)> {
+    let u = user_settings();
+    vec![setting(2, 128, 64, 0.3, 16), u[0].clone(), setting(5, 512, 256, 0.15, 48), u[1].clone()]
+}
+
+/// One setting, labelled as rpict's options.
+fn setting(ab: u32, ad: u32, as_: u32, aa: f64, ar: u32) -> (String, crate::radiance::options::RenderOptions) {
+    (
+        format!("-ab {ab} -ad {ad} -as {as_} -aa {aa} -ar {ar}"),
+        crate::radiance::options::RenderOptions {
+            ab: Some(ab),
+            ad: Some(ad),
+            as_: Some(as_),
+            aa: Some(aa),
+            ar: Some(ar),
+            lw: Some(1e-5),
+            uncorrelated: Some(false),
+            ..Default::default()
+        },
+    )
+}
+
 /// The exact picture and its mask of pixels that see the window.
 pub type Exact = (Picture, Vec<bool>);
 
-pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Option<u32>)], x: usize, out: &Path, known: Option<&Exact>) -> anyhow::Result<(Exact, Vec<PictureRow>)> {
+/// What one call of [`study`] renders: the settings, the width, and the prefix of its files
+/// in the output directory (the scene's key, with the width when it is not the bench's).
+pub struct Shot<'a> {
+    pub settings: &'a [(String, crate::radiance::options::RenderOptions)],
+    pub x: usize,
+    pub name: &'a str,
+}
+
+/// Renders the scene with each method at each setting and compares with the exact picture
+/// of `sol` (x × y pixels, the demo's view). Writes the PNGs in `out`.
+pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Option<u32>)], shot: &Shot, out: &Path, known: Option<&Exact>) -> anyhow::Result<(Exact, Vec<PictureRow>)> {
     std::fs::create_dir_all(out)?;
     let view = crate::demo::view();
-    let key = spec.key;
+    let (key, x) = (shot.name, shot.x);
     let mut rows = Vec::new();
     let mut reference: Option<(Picture, Vec<bool>)> = known.cloned();
     let mut reference_wall_s = 0.0;
     for (method, samples) in methods {
         let dir = ctx.work.join(format!("pictures_{key}_{}", method.key()));
         let prep = methods::prepare(ctx, spec, method, *samples, &dir)?;
-        for (k, (label, o)) in user_settings().into_iter().enumerate() {
-            let mut o = o;
+        for (k, (label, o)) in shot.settings.iter().enumerate() {
+            let mut o = o.clone();
             if matches!(method, Method::BsdfMaterial) {
                 o.ab = o.ab.map(|ab| spec.bsdf_ab(ab));
             }
@@ -171,9 +193,10 @@ pub fn study(ctx: &Ctx, spec: &SceneSpec, sol: &Solution, methods: &[(Method, Op
             let l = pic.luminance();
             log::progress(&format!("{key} {} {label}: render {:.1} s, mean {:+.2} %, RMS {:.2} %", method.key(), c.wall_s, 100.0 * e.mean_rel_err, 100.0 * e.rmse_rel));
             rows.push(PictureRow {
-                scene: key.into(),
+                scene: spec.key.into(),
                 method: method.key(),
                 setting: match samples { Some(s) => format!("s={s} {label}"), None => label.clone() },
+                width: pic.width,
                 prepare_wall_s: prep.cost.wall_s,
                 render_wall_s: c.wall_s,
                 wall_s: prep.cost.wall_s + c.wall_s,
@@ -229,7 +252,8 @@ pub fn run_standalone(out: &Path, scene: &str, x: usize, h: f64) -> anyhow::Resu
         (Method::Mkillum { basis: OutputBasis::KlemsFull, interp: true, cell_mean: false }, Some(512)),
     ];
     let t = Instant::now();
-    let (_, rows) = study(&ctx, &spec, &sol, &methods, x, &out, None)?;
+    let shot = Shot { settings: &user_settings(), x, name: spec.key };
+    let (_, rows) = study(&ctx, &spec, &sol, &methods, &shot, &out, None)?;
     eprintln!("{scene}: pictures {:.1} s", t.elapsed().as_secs_f64());
     crate::fsutil::write_bytes_atomic(&out.join("results.json"), serde_json::to_string_pretty(&rows)?.as_bytes())?;
     let _ = std::fs::remove_dir_all(&work);
@@ -265,18 +289,37 @@ fn picture_methods(cfg: &Config) -> Vec<(Method, Option<u32>)> {
 }
 
 /// Progress steps of one scene's pictures.
-pub(super) fn steps(cfg: &Config) -> usize {
-    picture_methods(cfg).len()
+pub(super) fn steps(cfg: &Config, scene: &str) -> usize {
+    picture_methods(cfg).len() * (1 + usize::from(wide(cfg, scene).is_some()))
 }
 
-pub(super) fn for_scene(ctx: &Ctx, cfg: &Config, spec: &SceneSpec, sol: &Solution, out: &Path, pr: &Progress) -> anyhow::Result<ScenePictures> {
+/// The one wider picture row: the office at `picture_wide_x` pixels, the cheap setting only
+/// (its exact picture alone takes minutes).
+fn wide(cfg: &Config, scene: &str) -> Option<usize> {
+    (cfg.picture_wide_x > 0 && scene == "office").then_some(cfg.picture_wide_x as usize)
+}
+
+/// The scene's pictures: the bench's ladder at `picture_x`, and for the office one setting at
+/// `picture_wide_x`.
+pub(super) fn for_scene(ctx: &Ctx, cfg: &Config, spec: &SceneSpec, sol: &Solution, out: &Path, pr: &Progress) -> anyhow::Result<Vec<ScenePictures>> {
+    let ladder = bench_settings();
+    let mut all = vec![one_shot(ctx, cfg, spec, sol, &Shot { settings: &ladder, x: cfg.picture_x as usize, name: spec.key }, out, pr)?];
+    if let Some(x) = wide(cfg, spec.key) {
+        let cheap = [user_settings().remove(0)];
+        let name = format!("{}_{x}", spec.key);
+        all.push(one_shot(ctx, cfg, spec, sol, &Shot { settings: &cheap, x, name: &name }, out, pr)?);
+    }
+    Ok(all)
+}
+
+fn one_shot(ctx: &Ctx, cfg: &Config, spec: &SceneSpec, sol: &Solution, shot: &Shot, out: &Path, pr: &Progress) -> anyhow::Result<ScenePictures> {
     let dir = out.join("pictures");
     let mut rows = Vec::new();
     let mut reference = None;
     let mut ref_s = 0.0;
     for m in picture_methods(cfg) {
-        pr.step(format!("{}: pictures, {} against the exact picture", spec.key, m.0.key()));
-        let (r, mut rs) = study(ctx, spec, sol, std::slice::from_ref(&m), cfg.picture_x as usize, &dir, reference.as_ref())?;
+        pr.step(format!("{}: pictures {} px, {} against the exact picture", spec.key, shot.x, m.0.key()));
+        let (r, mut rs) = study(ctx, spec, sol, std::slice::from_ref(&m), shot, &dir, reference.as_ref())?;
         if reference.is_none() {
             ref_s = rs.iter().map(|x: &PictureRow| x.reference_wall_s).sum();
             reference = Some(r);
@@ -287,13 +330,13 @@ pub(super) fn for_scene(ctx: &Ctx, cfg: &Config, spec: &SceneSpec, sol: &Solutio
     let pic = reference.map(|r| r.0).unwrap_or_else(|| Picture::new(0, 0));
     let points: Vec<(&str, f64, Option<f64>)> = rows.iter().map(|r| (r.method.as_str(), r.wall_s, Some(r.picture_rmse_rel))).collect();
     let names: Vec<String> = picture_methods(cfg).iter().map(|(m, _)| m.key()).collect();
-    let ratios = super::scene_run::time_ratios(&points, &names, &[0.05, 0.10]);
+    let ratios = super::scene_run::time_ratios(&points, &names, &[0.05, 0.02]);
     Ok(ScenePictures {
         scene: spec.key.into(),
         width: pic.width,
         height: pic.height,
         reference_wall_s: ref_s,
-        reference_png: format!("pictures/{}_exact.png", spec.key),
+        reference_png: format!("pictures/{}_exact.png", shot.name),
         rows,
         ratios,
     })
@@ -311,14 +354,11 @@ pub(super) fn html(s: &Study) -> String {
         for r in &sp.rows {
             let _ = writeln!(h, "<tr><td>{}</td><td>{}</td><td>{:.1}</td><td>{:+.1} %</td><td>{:.1} %</td><td><img src=\"pictures/{}\" width=\"200\"></td></tr>", r.method, r.setting, r.wall_s, 100.0 * r.picture_mean_rel_err, 100.0 * r.picture_rmse_rel, r.png);
         }
-        h += "</table>\n<p>Time to a per-pixel RMS of ";
-        let parts: Vec<String> = sp.ratios.iter().map(|r| match (r.seconds, r.ratio) {
-            (Some(t), Some(q)) => format!("{:.0} % {}: {} {:.0} s = {:.2}×", 100.0 * r.target, r.method, r.how.unwrap_or(""), t, q),
-            (Some(t), None) => format!("{:.0} % {}: {} {:.0} s", 100.0 * r.target, r.method, r.how.unwrap_or(""), t),
-            _ => format!("{:.0} % {}: not reached", 100.0 * r.target, r.method),
-        }).collect();
-        h += &parts.join("; ");
-        h += " (ratios to the BSDF material of the same run).</p>\n";
+        h += "</table>\n";
+        // One setting per method (the wide row): no times to a target to interpolate.
+        if sp.rows.iter().filter(|r| r.method == sp.rows[0].method).count() > 1 {
+            super::report::ratio_table(&mut h, &format!("{} {} px: time to a per-pixel RMS of 5 % and 2 %", sp.scene, sp.width), &sp.ratios);
+        }
     }
     h
 }

@@ -305,7 +305,7 @@ fn scene_html(h: &mut String, s: &Study, sc: &SceneResult) {
     }
     let _ = writeln!(h, "<p><img src=\"{stem}.png\" alt=\"error against time, {}\"><br><a href=\"{stem}.svg\">{stem}.svg</a></p>", esc(&sc.key));
     for (title, ratios) in [
-        ("Time to reach 5 % and 2 % error, as a ratio against the BSDF material of the same run", &sc.ratios),
+        ("Time to reach 5 % and 2 % error, as ratios against the BSDF material and the upstream workaround of the same run", &sc.ratios),
         ("The same against the radiosity reference (exact up to its mesh)", &sc.ratios_radiosity),
     ] {
         if ratios.is_empty() {
@@ -404,9 +404,10 @@ fn stability_html(h: &mut String, s: &Study) {
     }
 }
 
-/// One table of times to 5 % / 2 % and their ratios to the BSDF material.
-fn ratio_table(h: &mut String, title: &str, ratios: &[super::results::Ratio]) {
-    let _ = write!(h, "<h3>{title}</h3>\n<table><tr><th class=\"l\">method</th><th>5 %: time</th><th>ratio</th><th>2 %: time</th><th>ratio</th></tr>\n");
+/// One table of times to 5 % / 2 % and their ratios to the BSDF material and the upstream
+/// workaround.
+pub(super) fn ratio_table(h: &mut String, title: &str, ratios: &[super::results::Ratio]) {
+    let _ = write!(h, "<h3>{title}</h3>\n<table><tr><th class=\"l\">method</th><th>5 %: time</th><th>× BSDF material</th><th>× workaround</th><th>2 %: time</th><th>× BSDF material</th><th>× workaround</th></tr>\n");
     let mut names: Vec<&str> = Vec::new();
     for q in ratios {
         if !names.contains(&q.method.as_str()) {
@@ -420,12 +421,13 @@ fn ratio_table(h: &mut String, title: &str, ratios: &[super::results::Ratio]) {
                 Some(q) => {
                     let _ = write!(
                         h,
-                        "<td>{}</td><td>{}</td>",
+                        "<td>{}</td><td>{}</td><td>{}</td>",
                         q.seconds.map(|x| format!("{x:.2} s ({})", q.how.unwrap_or(""))).unwrap_or("not reached".into()),
-                        q.ratio.map(|x| format!("{x:.2}")).unwrap_or("–".into())
+                        q.ratio.map(|x| format!("{x:.2}")).unwrap_or("–".into()),
+                        q.ratio_workaround.map(|x| format!("{x:.2}")).unwrap_or("–".into())
                     );
                 }
-                None => *h += "<td>–</td><td>–</td>",
+                None => *h += "<td>–</td><td>–</td><td>–</td>",
             }
         }
         *h += "</tr>\n";

@@ -105,6 +105,9 @@ pub struct Ratio {
     /// seconds / the BSDF material's seconds for the same target (None if either did not
     /// reach it).
     pub ratio: Option<f64>,
+    /// seconds / the upstream workaround's seconds (None if either did not reach it, or the
+    /// run has no workaround row).
+    pub ratio_workaround: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -194,14 +197,19 @@ pub fn summary_text(s: &Study) -> String {
         }
         let against = |q: &Ratio| if sc.ratios_radiosity.iter().any(|x| std::ptr::eq(x, q)) { " (vs radiosity)" } else { "" };
         for q in sc.ratios.iter().chain(&sc.ratios_radiosity) {
-            let _ = writeln!(t, "  time to {:.0} %{}: {:<22} {}", q.target * 100.0, against(q), q.method, match (q.seconds, q.ratio) {
-                (Some(x), Some(r)) => format!("{x:.2} s ({}), {r:.2} × BSDF material", q.how.unwrap_or("")),
-                (Some(x), None) => format!("{x:.2} s ({}), BSDF material did not reach it", q.how.unwrap_or("")),
-                _ => "not reached".into(),
-            });
+            let _ = writeln!(t, "  time to {:.0} %{}: {:<22} {}", q.target * 100.0, against(q), q.method, time_to(q));
         }
         for d in &sc.auto {
             let _ = writeln!(t, "  auto {:.0} %: basis {:?} s={} -ad {}, predicted basis error {:.2} %, stated noise {:.2} %, CFS share {:.2}", d.target * 100.0, d.basis, d.samples, d.ad, 100.0 * d.predicted_basis_error, 100.0 * d.stated_noise, d.cfs_share);
+        }
+    }
+    for sp in &s.pictures {
+        let _ = writeln!(t, "pictures {} {}×{} against the exact picture ({:.1} s):", sp.scene, sp.width, sp.height, sp.reference_wall_s);
+        for r in &sp.rows {
+            let _ = writeln!(t, "  {:<22} {:<44} {:>8.2} s wall  RMS {:>6.2} %  mean {:>+6.2} %", r.method, r.setting, r.wall_s, 100.0 * r.picture_rmse_rel, 100.0 * r.picture_mean_rel_err);
+        }
+        for q in sp.ratios.iter().filter(|q| q.method.starts_with("mkillum")) {
+            let _ = writeln!(t, "  time to {:.0} %: {:<22} {}", q.target * 100.0, q.method, time_to(q));
         }
     }
     for sw in &s.sweep {
@@ -209,6 +217,16 @@ pub fn summary_text(s: &Study) -> String {
     }
     let _ = writeln!(t, "total {:.1} s", s.total_seconds);
     t
+}
+
+/// "11.50 s (interpolated), 1.76 × BSDF material, 0.57 × upstream workaround".
+fn time_to(q: &Ratio) -> String {
+    let w = q.ratio_workaround.map(|r| format!(", {r:.2} × upstream workaround")).unwrap_or_default();
+    match (q.seconds, q.ratio) {
+        (Some(x), Some(r)) => format!("{x:.2} s ({}), {r:.2} × BSDF material{w}", q.how.unwrap_or("")),
+        (Some(x), None) => format!("{x:.2} s ({}), BSDF material did not reach it{w}", q.how.unwrap_or("")),
+        _ => "not reached".into(),
+    }
 }
 
 /// JSON of the study (also written as study.json).

@@ -260,7 +260,7 @@ fn ratios_by(rows: &[Row], err: impl Fn(&Row) -> Option<f64>) -> Vec<Ratio> {
 }
 
 /// Per target and method: the time to reach the target from (method, seconds, error)
-/// points, and its ratio to the BSDF material's.
+/// points, and its ratios to the BSDF material's and the upstream workaround's.
 pub(super) fn time_ratios(points: &[(&str, f64, Option<f64>)], methods: &[String], targets: &[f64]) -> Vec<Ratio> {
     let mut ratios = Vec::new();
     for &target in targets {
@@ -269,6 +269,11 @@ pub(super) fn time_ratios(points: &[(&str, f64, Option<f64>)], methods: &[String
             metrics::time_to_error(&s, target)
         };
         let base = tte("bsdf-material");
+        let workaround = methods.iter().find(|m| m.starts_with("upstream-workaround")).and_then(|m| tte(m));
+        let ratio = |t: Option<TimeToError>, b: Option<TimeToError>| match (t, b) {
+            (Some(t), Some(b)) => Some(t.seconds / b.seconds),
+            _ => None,
+        };
         for m in methods {
             let t = tte(m);
             ratios.push(Ratio {
@@ -276,10 +281,8 @@ pub(super) fn time_ratios(points: &[(&str, f64, Option<f64>)], methods: &[String
                 target,
                 seconds: t.map(|t| t.seconds),
                 how: t.map(|t| t.how),
-                ratio: match (t, base) {
-                    (Some(t), Some(b)) => Some(t.seconds / b.seconds),
-                    _ => None,
-                },
+                ratio: ratio(t, base),
+                ratio_workaround: ratio(t, workaround),
             });
         }
     }
@@ -302,4 +305,34 @@ fn radiosity_reference(ctx: &Ctx, spec: &SceneSpec, grid: &crate::scene::Grid, b
         bsdf_reference_mean_err: metrics::mean_rel_err(bsdf_ref, &values),
         values,
     }, sol))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::time_ratios;
+
+    #[test]
+    fn times_to_a_target_are_divided_by_the_bsdf_materials_and_the_workarounds() {
+        // (method, seconds, error): each method halves its error per setting.
+        let p = [
+            ("bsdf-material", 1.0, Some(0.08)),
+            ("bsdf-material", 4.0, Some(0.04)),
+            ("mkillum-epfl", 2.0, Some(0.04)),
+            ("upstream-workaround", 2.0, Some(0.10)),
+            ("upstream-workaround", 8.0, Some(0.05)),
+        ];
+        let names: Vec<String> = ["bsdf-material", "mkillum-epfl", "upstream-workaround"].map(String::from).to_vec();
+        let r = time_ratios(&p, &names, &[0.05, 0.02]);
+        let get = |m: &str, t: f64| r.iter().find(|q| q.method == m && q.target == t).unwrap();
+        // log–log: 5 % lies at u = ln(8/5)/ln 2 of the way from 1 s to 4 s.
+        let b = ((8.0f64 / 5.0).ln() / 2f64.ln() * 4f64.ln()).exp();
+        assert!((get("bsdf-material", 0.05).seconds.unwrap() - b).abs() < 1e-9);
+        let m = get("mkillum-epfl", 0.05);
+        assert_eq!((m.seconds, m.how), (Some(2.0), Some("at most")));
+        assert!((m.ratio.unwrap() - 2.0 / b).abs() < 1e-9);
+        assert!((m.ratio_workaround.unwrap() - 2.0 / 8.0).abs() < 1e-9);
+        assert_eq!(get("upstream-workaround", 0.05).ratio_workaround, Some(1.0));
+        // Nobody reaches 2 %: no time, no ratios.
+        assert!(r.iter().filter(|q| q.target == 0.02).all(|q| q.seconds.is_none() && q.ratio.is_none() && q.ratio_workaround.is_none()));
+    }
 }

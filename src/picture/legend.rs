@@ -106,8 +106,9 @@ pub(super) fn with_legend(
         None if long_title => Some(fc.title.as_str()),
         c => c,
     };
-    let cap_h = if caption.is_some() { 24 } else { 0 };
     let total_w = w + legend_w;
+    let lines = caption.map(|c| wrap(c, caption_chars(total_w))).unwrap_or_default();
+    let cap_h = if lines.is_empty() { 0 } else { 8 + CAPTION_LINE * lines.len() as u32 };
     let total_h = h.max(220) + cap_h;
     let mut buf = vec![255u8; (total_w * total_h * 3) as usize];
     for y in 0..h {
@@ -120,19 +121,53 @@ pub(super) fn with_legend(
     {
         let root = BitMapBackend::with_buffer(&mut buf, (total_w, total_h)).into_drawing_area();
         let show_title = !fc.title.is_empty() && (!long_title || caption != Some(fc.title.as_str()));
-        draw_column(&root, scale, fc, caption, show_title, (w, h))?;
+        draw_column(&root, scale, fc, &lines, show_title, (w, h))?;
     }
     image::RgbImage::from_raw(total_w, total_h, buf)
         .ok_or_else(|| Error::Invalid("legend buffer size".into()))
 }
 
+/// Height of one caption line (pixels; the caption's font is 12 px).
+const CAPTION_LINE: u32 = 16;
+
+/// How many caption characters fit in `width` pixels (7 px a character: the 12 px sans's
+/// widest common glyphs, so a line is never cut).
+fn caption_chars(width: u32) -> usize {
+    (width.saturating_sub(12) / 7).max(8) as usize
+}
+
+/// `text` in lines of at most `max` characters, broken at spaces (a longer word is cut).
+pub(super) fn wrap(text: &str, max: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut line = String::new();
+    for word in text.split_whitespace() {
+        let n = line.chars().count();
+        if n > 0 && n + 1 + word.chars().count() > max {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+        while line.chars().count() > max {
+            let head: String = line.chars().take(max).collect();
+            line = line.chars().skip(max).collect();
+            lines.push(head);
+        }
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
 /// The legend column right of a `w` × `h` picture: title, unit, colour bar, ticks; the
-/// caption under the picture.
+/// caption's lines under the picture.
 fn draw_column(
     root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
     scale: &Scale,
     fc: &FalseColor,
-    caption: Option<&str>,
+    caption: &[String],
     show_title: bool,
     (w, h): (u32, u32),
 ) -> Result<(), Error> {
@@ -184,13 +219,10 @@ fn draw_column(
         root.draw(&Text::new(txt, (x0 + bar_w + 7, yy - 6), font_s.clone()))
             .map_err(|e| draw_err(e.to_string()))?;
     }
-    if let Some(c) = caption {
-        root.draw(&Text::new(
-            c.to_string(),
-            (6, (h.max(220) + 5) as i32),
-            font_s.clone(),
-        ))
-        .map_err(|e| draw_err(e.to_string()))?;
+    for (i, c) in caption.iter().enumerate() {
+        let y = h.max(220) + 5 + CAPTION_LINE * i as u32;
+        root.draw(&Text::new(c.clone(), (6, y as i32), font_s.clone()))
+            .map_err(|e| draw_err(e.to_string()))?;
     }
     root.present().map_err(|e| draw_err(e.to_string()))?;
     Ok(())

@@ -152,10 +152,22 @@ mod tests {
         let long = FalseColor { title: "BSDF material (rtrace -ab 7 -ad 1024)".into(), ..Default::default() };
         let a = legend::with_legend(&img, &scale, &short, None).unwrap();
         let b = legend::with_legend(&img, &scale, &long, None).unwrap();
-        // The caption row is added only for the long title.
+        // The caption rows are added only for the long title: two lines in a 174 px picture.
         assert_eq!(a.height(), 220);
-        assert_eq!(b.height(), 244);
-        // Something is drawn in the caption row.
-        assert!((0..b.width()).any(|x| (220..244).any(|y| b.get_pixel(x, y).0 != [255, 255, 255])));
+        assert_eq!(b.height(), 220 + 8 + 2 * 16);
+        // Something is drawn in each caption row.
+        for rows in [220..236, 236..252] {
+            assert!((0..b.width()).any(|x| rows.clone().any(|y| b.get_pixel(x, y).0 != [255, 255, 255])));
+        }
+    }
+
+    #[test]
+    fn captions_wrap_at_spaces_and_keep_every_word() {
+        let t = "mkillum Klems Full 145×145 (rebinned), sun interpolated (x=i) -ab 7 -ad 1024";
+        let lines = legend::wrap(t, 30);
+        assert!(lines.iter().all(|l| l.chars().count() <= 30), "{lines:?}");
+        assert_eq!(lines.join(" "), t);
+        assert_eq!(legend::wrap("abcdefghij", 4), ["abcd", "efgh", "ij"]);
+        assert!(legend::wrap("", 10).is_empty());
     }
 }
