@@ -22,7 +22,7 @@ pub struct Args {
 /// `cfsrad bench [study] [--quick] [--out DIR] [--only PART ...]`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct StudyArgs {
-    /// Small grids, low settings, fewer methods: a few minutes (CI).
+    /// Small grids, low settings, fewer methods: about 35 minutes on 2 cores.
     #[arg(long)]
     pub quick: bool,
     /// Output directory (results.json, pareto.svg/png, report.html, study.json).
