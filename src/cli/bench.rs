@@ -22,7 +22,7 @@ pub struct Args {
 /// `cfsrad bench [study] [--quick] [--out DIR] [--only PART ...]`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct StudyArgs {
-    /// Small grids, low settings, fewer methods: about 35 minutes on 2 cores.
+    /// Small grids, low settings, fewer methods: half an hour or more on 2 cores (office and simple alone: 27 min).
     #[arg(long)]
     pub quick: bool,
     /// Output directory (results.json, pareto.svg/png, report.html, study.json).
