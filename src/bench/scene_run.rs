@@ -269,7 +269,7 @@ pub(super) fn time_ratios(points: &[(&str, f64, Option<f64>)], methods: &[String
             metrics::time_to_error(&s, target)
         };
         let base = tte("bsdf-material");
-        let workaround = methods.iter().find(|m| m.starts_with("upstream-workaround")).and_then(|m| tte(m));
+        let workaround = tte("upstream-workaround");
         let ratio = |t: Option<TimeToError>, b: Option<TimeToError>| match (t, b) {
             (Some(t), Some(b)) => Some(t.seconds / b.seconds),
             _ => None,
